@@ -1,0 +1,191 @@
+"""The Navigator core against small stand-ins for its parts (the real parts have their own tests;
+the end-to-end behaviour is covered by the simulator tests)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from uwbnav.daemon.navigator import Navigator
+from uwbnav.records import ButtonEvent, Fix, Heading, Priority, Range, Route, Say, Status
+
+
+@dataclass
+class Dest:
+    name: str
+    x_m: float
+    y_m: float
+    spoken: dict = field(default_factory=dict)
+
+
+@dataclass
+class Result:
+    path_xy: list
+    waypoints_xy: list
+    length_m: float
+    expanded: int = 5
+    reachable: bool = True
+    note: str = ""
+
+
+class Positioner:
+    """Every range at t gives a fix at (t, 0) -- enough to exercise the wiring."""
+
+    def update(self, rng):
+        if not rng.is_plausible:
+            return None
+        return Fix(rng.t, rng.t, 0.0, 0.0, "filter", (rng.anchor,), 0.0, 0.05, True)
+
+
+class Planner:
+    def __init__(self):
+        self.calls = []
+
+    def plan(self, start, goal):
+        self.calls.append(("plan", start, goal))
+        return Result([start, goal], [start, goal], 5.0)
+
+    def move_start(self, xy):
+        self.calls.append(("move_start", xy))
+        return Result([xy, (9.0, 9.0)], [xy, (9.0, 9.0)], 4.0)
+
+    def update_map(self, navmap):
+        return 3, Result([(1.0, 0.0), (9.0, 8.0)], [(1.0, 0.0), (9.0, 8.0)], 4.5)
+
+
+@dataclass
+class ReplanRequest:
+    t: float
+    x_m: float
+    y_m: float
+    reason: str = "off_route"
+
+
+class Guide:
+    def __init__(self):
+        self.ticks = []
+        self.routes = []
+
+    def set_route(self, route, label, t):
+        self.routes.append(route)
+        return [Say(t, "navigating_to", f"Going to {label}", Priority.INFO)]
+
+    def clear(self):
+        pass
+
+    def on_fix(self, fix):
+        if fix.x_m >= 3.0 and len(self.routes) == 1:
+            return [ReplanRequest(fix.t, fix.x_m, fix.y_m)]
+        return []
+
+    def on_heading(self, t, bearing):
+        return [Say(t, "turn_left", "Turn left", Priority.TURN)] if bearing > 180 else []
+
+    def tick(self, t):
+        self.ticks.append(round(t, 6))
+        return []
+
+
+@dataclass
+class StartNavigation:
+    t: float
+    destination_name: str
+
+
+class Selector:
+    def on_button(self, ev, *, navigating):
+        if ev.button == "start":
+            return [StartNavigation(ev.t, "door")]
+        return []
+
+
+class Catalog:
+    def text(self, key, lang, **fields):
+        return key
+
+
+@dataclass
+class Map:
+    destinations: list
+
+
+def make():
+    return Navigator(
+        Map([Dest("door", 9.0, 9.0, {"en": "the door"})]),
+        Positioner(),
+        Planner(),
+        Guide(),
+        Selector(),
+        catalog=Catalog(),
+        heading_offset_deg=90.0,
+    )
+
+
+def test_start_without_fix_waits_then_plans_on_first_valid_fix():
+    nav = make()
+    out = nav.feed(ButtonEvent(0.5, "start"))
+    assert [o.command for o in out if isinstance(o, Say)] == ["waiting_for_position"]
+    out = nav.feed(Range(1.0, "A1", 2.0))
+    assert any(isinstance(o, Route) and o.reason == "initial" for o in out)
+    assert nav.state == "navigating"
+
+
+def test_heading_offset_is_applied_before_guidance():
+    nav = make()
+    nav.feed(Range(0.0, "A1", 2.0))
+    nav.navigate_to(0.1, "door")
+    out = nav.feed(Heading(0.2, 100.0))  # 100 + 90 = 190 > 180 -> the stand-in says turn left
+    assert nav.bearing_deg == 190.0
+    assert [o.command for o in out if isinstance(o, Say)] == ["turn_left"]
+
+
+def test_off_route_request_replans_incrementally_from_the_fix():
+    nav = make()
+    nav.feed(Range(0.0, "A1", 2.0))
+    nav.navigate_to(0.1, "door")
+    out = nav.feed(Range(3.0, "A1", 2.0))
+    routes = [o for o in out if isinstance(o, Route)]
+    assert routes and routes[0].reason == "off_route"
+    assert ("move_start", (3.0, 0.0)) in nav.planner.calls
+
+
+def test_clock_grid_depends_on_record_times_not_on_tick_calls():
+    a, b = make(), make()
+    for nav in (a, b):
+        nav.feed(Range(0.0, "A1", 2.0))
+        nav.navigate_to(0.05, "door")
+    # a: fed with many ticks in between; b: no ticks at all
+    for i in range(1, 30):
+        t = i * 0.037
+        a.tick(t - 0.01)
+        a.feed(Range(t, "A1", 2.0))
+        b.feed(Range(t, "A1", 2.0))
+    a.tick(29 * 0.037)
+    b.tick(29 * 0.037)
+    assert a.guide.ticks == b.guide.ticks
+    assert a.guide.ticks[:3] == [0.1, 0.2, 0.3]
+
+
+def test_missing_anchor_reported_once_and_recovery():
+    nav = make()
+    nav.feed(Range(0.0, "A1", 2.0))
+    out = nav.tick(5.0)
+    lost = [o for o in out if isinstance(o, Status) and o.source == "anchor:A1"]
+    assert len(lost) == 1 and lost[0].state == "lost"
+    assert not [o for o in nav.tick(8.0) if isinstance(o, Status)]
+    back = nav.feed(Range(8.5, "A1", 2.0))
+    assert any(isinstance(o, Status) and o.state == "ok" for o in back)
+
+
+def test_map_reload_replans_and_says_route_changed():
+    nav = make()
+    nav.feed(Range(0.0, "A1", 2.0))
+    nav.navigate_to(0.1, "door")
+    out = nav.reload_map(0.5, Map([Dest("door", 9.0, 9.0)]))
+    assert any(isinstance(o, Route) and o.reason == "map_change" for o in out)
+    assert any(isinstance(o, Say) and o.command == "route_changed" for o in out)
+
+
+def test_bad_ranges_never_reach_guidance():
+    nav = make()
+    assert nav.feed(Range(0.0, "A1", float("nan"))) == []
+    assert nav.last_fix is None
