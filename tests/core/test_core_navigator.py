@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from uwbnav.daemon.navigator import Navigator
+from uwbnav.guidance import ReplanRequest, StartNavigation
 from uwbnav.records import ButtonEvent, Fix, Heading, Priority, Range, Route, Say, Status
 
 
@@ -52,14 +53,6 @@ class Planner:
         return 3, Result([(1.0, 0.0), (9.0, 8.0)], [(1.0, 0.0), (9.0, 8.0)], 4.5)
 
 
-@dataclass
-class ReplanRequest:
-    t: float
-    x_m: float
-    y_m: float
-    reason: str = "off_route"
-
-
 class Guide:
     def __init__(self):
         self.ticks = []
@@ -74,7 +67,7 @@ class Guide:
 
     def on_fix(self, fix):
         if fix.x_m >= 3.0 and len(self.routes) == 1:
-            return [ReplanRequest(fix.t, fix.x_m, fix.y_m)]
+            return [ReplanRequest(fix.t, fix.x_m, fix.y_m, "off_route")]
         return []
 
     def on_heading(self, t, bearing):
@@ -83,12 +76,6 @@ class Guide:
     def tick(self, t):
         self.ticks.append(round(t, 6))
         return []
-
-
-@dataclass
-class StartNavigation:
-    t: float
-    destination_name: str
 
 
 class Selector:
@@ -182,7 +169,7 @@ def test_map_reload_replans_and_says_route_changed():
     nav.navigate_to(0.1, "door")
     out = nav.reload_map(0.5, Map([Dest("door", 9.0, 9.0)]))
     assert any(isinstance(o, Route) and o.reason == "map_change" for o in out)
-    assert any(isinstance(o, Say) and o.command == "route_changed" for o in out)
+    assert nav.guide.routes[-1].reason == "map_change"  # the guide says "route changed" itself
 
 
 def test_bad_ranges_never_reach_guidance():

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from uwbnav.frames import wrap360
+from uwbnav.guidance import CancelNavigation, RepeatLast, ReplanRequest, StartNavigation, WhereAmI
 from uwbnav.records import ButtonEvent, Fix, Heading, Priority, Range, Record, Route, Say, Status
 
 log = logging.getLogger(__name__)
@@ -219,18 +220,21 @@ class Navigator:
     def _handle_actions(self, actions: Iterable[Any], t: float) -> list[Record]:
         out: list[Record] = []
         for a in actions:
-            kind = type(a).__name__
             if isinstance(a, Say):
                 out.append(a)
-            elif kind == "StartNavigation":
+            elif isinstance(a, StartNavigation):
                 out.extend(self.navigate_to(a.t, a.destination_name))
-            elif kind == "CancelNavigation":
+            elif isinstance(a, CancelNavigation):
                 out.extend(self.cancel(a.t))
-            elif kind == "RepeatLast":
-                if self.last_say is not None:
+            elif isinstance(a, RepeatLast):
+                if self.state == "navigating":
+                    out.extend(self.guide.repeat_last(t))
+                elif self.last_say is not None:
                     s = self.last_say
                     out.append(Say(t, s.command, s.text, s.priority))
-            elif kind == "WhereAmI":
+                else:
+                    out.append(self._say(t, "nothing_to_repeat"))
+            elif isinstance(a, WhereAmI):
                 out.extend(self._where_am_i(t))
             else:
                 log.debug("ignoring selector action %r", a)
@@ -244,7 +248,7 @@ class Navigator:
                 if o.command == "arrived":
                     self.state = "arrived"
                     self.counters["arrivals"] = self.counters.get("arrivals", 0) + 1
-            elif type(o).__name__ == "ReplanRequest":
+            elif isinstance(o, ReplanRequest):
                 out.extend(self._replan_from(o.t, (o.x_m, o.y_m), reason=o.reason))
         return self._note(out)
 
@@ -344,10 +348,9 @@ class Navigator:
         route = self._route_record(t, dest.name, result, reason)
         self.route = route
         out: list[Record] = [route]
-        if hasattr(self.guide, "update_route"):
-            out.extend(self._handle_guide(self.guide.update_route(route, t), t))
-        else:
-            out.extend(self._handle_guide(self.guide.set_route(route, self._label(dest), t), t))
+        # Same destination label: the guide keeps the trip going and says "the route has
+        # changed" itself for a map change.
+        out.extend(self._handle_guide(self.guide.set_route(route, self._label(dest), t), t))
         return out
 
     def cancel(self, t: float) -> list[Record]:
@@ -372,13 +375,12 @@ class Navigator:
         self.navmap = navmap
         out.append(Status(t, "map", "reloaded", f"{changed} cells changed"))
         if self.state == "navigating" and result is not None and changed:
-            old = self.route.waypoints if self.route else ()
             out.extend(self._adopt(t, result, "map_change"))
-            if self.route is not None and self.route.waypoints != old:
-                out.append(self._say(t, "route_changed"))
         return self._note(out)
 
     def _where_am_i(self, t: float) -> list[Record]:
+        if self.state == "navigating":
+            return list(self.guide.where_am_i(t))
         fix = self._current_fix(t)
         if fix is None:
             return [self._say(t, "position_unknown")]
@@ -389,7 +391,7 @@ class Navigator:
                 best = (dist, d)
         if best is None:
             return [self._say(t, "position_unknown")]
-        return [self._say(t, "where_am_i", place=self._label(best[1]), distance_m=round(best[0], 1))]
+        return [self._say(t, "nearest_place", destination=self._label(best[1]), distance=round(best[0], 1))]
 
     # ------------------------------------------------------------------ state
 

@@ -1,0 +1,280 @@
+"""Every guidance threshold, declared once with unit, bounds and the reason for its default.
+
+The config loader maps the TOML section ``[guidance]`` onto these fields by name, so the field
+names are config keys. docs/guidance.md explains each default against the published guidance for
+blind wayfinding (HARDWARE.md §7: Wayfindr, NavCog) and the simulated-walker figures.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+from uwbnav.errors import ConfigError
+
+
+def _p(default: float, unit: str, lo: float, hi: float, doc: str) -> Any:
+    return field(default=default, metadata={"unit": unit, "min": lo, "max": hi, "doc": doc})
+
+
+def _seq(default: tuple[float, ...], unit: str, lo: float, hi: float, doc: str) -> Any:
+    # min/max bound each element; the field itself is a tuple (a TOML array).
+    return field(default=default, metadata={"unit": unit, "min": lo, "max": hi, "doc": doc})
+
+
+@dataclass(frozen=True, slots=True)
+class GuidanceParams:
+    """Tunables of the deviation-to-command mapping, arrival, callouts, off-route and position loss."""
+
+    straight_deg: float = _p(
+        15.0,
+        "deg",
+        5.0,
+        45.0,
+        "|deviation| up to this is 'go straight': HARDWARE.md §7 suggests 15–20°; the lower end keeps "
+        "the lateral drift next to furniture under ~0.3 m per metre walked.",
+    )
+    rotate_deg: float = _p(
+        120.0,
+        "deg",
+        60.0,
+        170.0,
+        "|deviation| beyond this is 'rotate' (turn on the spot): NavCog's normal turns span 60–120°; "
+        "HARDWARE.md §7 puts the rotate band beyond ~120–135°.",
+    )
+    hysteresis_deg: float = _p(
+        8.0,
+        "deg",
+        0.0,
+        20.0,
+        "a command is kept until the deviation leaves its band by this much: HARDWARE.md §7 asks for "
+        "5–10°, enough for BNO055 noise and head sway while walking.",
+    )
+    anticipation_s: float = _p(
+        0.6,
+        "s",
+        0.0,
+        2.0,
+        "while the user turns toward the target, 'go straight' fires this many seconds of turn early: "
+        "NavCog users over-rotate ~17° and the stop cue must absorb the reaction time.",
+    )
+    max_anticipation_deg: float = _p(
+        25.0,
+        "deg",
+        0.0,
+        90.0,
+        "cap on that early trigger, so a fast head flick never makes 'go straight' fire far too early.",
+    )
+    turning_rate_dps: float = _p(
+        25.0,
+        "deg/s",
+        5.0,
+        180.0,
+        "above this heading rate the user is turning: no new prompt until it settles (no pile-up); "
+        "head sway while walking stays below it, a deliberate turn is 45–90°/s.",
+    )
+    rate_tau_s: float = _p(
+        0.25,
+        "s",
+        0.02,
+        2.0,
+        "time constant of the heading-rate low-pass: rejects single-sample IMU jitter, still sees a turn "
+        "start within a quarter second.",
+    )
+    settle_s: float = _p(
+        0.5,
+        "s",
+        0.1,
+        5.0,
+        "a user who turned after a turn prompt and then stood still this long, short of the target, "
+        "hears the prompt again (no need to wait for the full repeat interval).",
+    )
+    dwell_s: float = _p(
+        0.4,
+        "s",
+        0.0,
+        3.0,
+        "a new turn category must hold this long before it is spoken: a glance of the head-mounted IMU "
+        "is shorter. 'Go straight' and prompts after a waypoint change skip it.",
+    )
+    min_gap_s: float = _p(
+        1.5,
+        "s",
+        0.0,
+        10.0,
+        "minimum time between two guidance prompts (a prompt takes ~0.8 s to say); the stop cue "
+        "'go straight' and safety/arrival messages are exempt.",
+    )
+    repeat_interval_s: float = _p(
+        5.0,
+        "s",
+        1.0,
+        60.0,
+        "a standing turn/rotate command is repeated no more often than this, and only while the user "
+        "is not already turning toward the target.",
+    )
+    reassure_interval_s: float = _p(
+        10.0,
+        "s",
+        2.0,
+        120.0,
+        "'go straight' reassurance repeat: Wayfindr Rec 2.0 reassures every ~10 m; at indoor walking "
+        "speed (~1 m/s) 10 s is the same order without talking over the room.",
+    )
+    arrival_radius_m: float = _p(
+        1.0,
+        "m",
+        0.2,
+        3.0,
+        "'arrived' inside this distance of the goal: HARDWARE.md §7 suggests 1–1.5 m for ranging noise "
+        "and body NLOS; 1 m is within reach of a long cane.",
+    )
+    arrival_confirm_fixes: int = _p(
+        3,
+        "fixes",
+        1,
+        50,
+        "consecutive valid fixes inside the arrival radius before 'arrived' (HARDWARE.md §7: 'for a "
+        "couple of updates'), so one noisy fix never ends a trip.",
+    )
+    pass_radius_m: float = _p(
+        0.5,
+        "m",
+        0.1,
+        3.0,
+        "steering moves on to the following waypoint inside this radius (or once the user is past the "
+        "waypoint along the path): ~one stride, so corners are not cut into furniture.",
+    )
+    corner_lead_s: float = _p(
+        1.0,
+        "s",
+        0.0,
+        3.0,
+        "the next waypoint becomes the target this many seconds of walking early (up to twice the pass "
+        "radius), so the turn prompt arrives one reaction time before the corner.",
+    )
+    callout_distances_m: tuple[float, ...] = _seq(
+        (6.0, 3.0),
+        "m",
+        0.5,
+        50.0,
+        "remaining route distances announced on approach to the goal: Wayfindr Rec 2.0 announces "
+        "features 6 ± 1 m ahead; 3 m is added because the paper's room is only 7.5 m across.",
+    )
+    turn_callout_m: float = _p(
+        2.0,
+        "m",
+        0.0,
+        10.0,
+        "'in N metres, turn left/right' this far before a waypoint with a real turn (0 = off): two "
+        "strides of warning before the turn prompt itself.",
+    )
+    callout_max_delay_s: float = _p(
+        2.0,
+        "s",
+        0.0,
+        10.0,
+        "a callout held back by the prompt gap is dropped once it is this old (its distance is stale).",
+    )
+    off_route_m: float = _p(
+        1.0,
+        "m",
+        0.3,
+        10.0,
+        "further than this from the route polyline is off route: several times the paper's 12 cm RMSE, "
+        "below a room-scale detour.",
+    )
+    off_route_confirm_s: float = _p(
+        2.0,
+        "s",
+        0.0,
+        30.0,
+        "off route must last this long before a replan is asked for, so one NLOS-biased fix does not.",
+    )
+    replan_retry_s: float = _p(
+        5.0,
+        "s",
+        0.5,
+        60.0,
+        "if no new route arrived this long after a replan request, ask again.",
+    )
+    stale_fix_s: float = _p(
+        1.5,
+        "s",
+        0.2,
+        30.0,
+        "no fix at all for this long: 'stop, position lost'. About 1.5 m of walking at indoor speed.",
+    )
+    lost_confirm_s: float = _p(
+        1.0,
+        "s",
+        0.1,
+        30.0,
+        "only invalid (degraded) fixes for this long: 'stop, position lost'. Shorter than stale_fix_s "
+        "because the positioner is telling us positively that it does not know.",
+    )
+    resume_confirm_fixes: int = _p(
+        3,
+        "fixes",
+        1,
+        50,
+        "consecutive valid fixes needed after a loss before guidance resumes ('position found').",
+    )
+    lost_repeat_s: float = _p(
+        10.0,
+        "s",
+        2.0,
+        120.0,
+        "'stop, position lost' is repeated this often while the loss lasts, so the user is not left "
+        "wondering whether the device died.",
+    )
+    heading_stale_s: float = _p(
+        1.0,
+        "s",
+        0.1,
+        30.0,
+        "no heading sample for this long: 'stop, direction lost' (no direction can be given without it).",
+    )
+    max_fix_error_m: float = _p(
+        1.0,
+        "m",
+        0.05,
+        10.0,
+        "a fix whose 1σ error estimate exceeds this is treated as degraded even if flagged valid.",
+    )
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            lo, hi, unit = f.metadata["min"], f.metadata["max"], f.metadata["unit"]
+            if f.name == "callout_distances_m":
+                if isinstance(v, str) or not isinstance(v, list | tuple):
+                    raise ConfigError(f"guidance.{f.name} must be a list of distances in {unit}, got {v!r}")
+                for x in v:
+                    if isinstance(x, bool) or not isinstance(x, int | float) or not lo <= x <= hi:
+                        raise ConfigError(f"guidance.{f.name} element {x!r} is outside [{lo}, {hi}] {unit}")
+                # config gives a list; keep the dataclass hashable and the order canonical (far first)
+                object.__setattr__(self, f.name, tuple(sorted((float(x) for x in v), reverse=True)))
+                continue
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ConfigError(f"guidance.{f.name} must be a number in {unit}, got {v!r}")
+            if not lo <= v <= hi:
+                raise ConfigError(f"guidance.{f.name} = {v!r} is outside [{lo}, {hi}] {unit}")
+            if f.type == "int" and v != int(v):
+                raise ConfigError(f"guidance.{f.name} = {v!r} must be a whole number of {unit}")
+        h = self.hysteresis_deg
+        # Bands must stay wider than the hysteresis on both sides, or a command could never be left.
+        if not h < self.straight_deg:
+            raise ConfigError(
+                f"guidance.hysteresis_deg ({h}) must be below straight_deg ({self.straight_deg})"
+            )
+        if not self.straight_deg + 2 * h < self.rotate_deg:
+            raise ConfigError(
+                f"guidance.rotate_deg ({self.rotate_deg}) must exceed straight_deg + 2 × hysteresis_deg "
+                f"({self.straight_deg + 2 * h})"
+            )
+        if not self.rotate_deg + h < 180.0:
+            raise ConfigError(
+                f"guidance.rotate_deg + hysteresis_deg must stay below 180°, got {self.rotate_deg + h}"
+            )

@@ -1,0 +1,119 @@
+"""Where the user is relative to a route polyline: distance to it, progress along it, next waypoint.
+
+Pure 2-D geometry in the map frame (metres). Waypoints come from the planner (start first, goal
+last); consecutive duplicates are dropped so every segment has a length.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from uwbnav.frames import bearing_deg, wrap180
+
+Point = tuple[float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class Projection:
+    """The closest point of one segment to a query point."""
+
+    segment: int  # segment i runs from waypoint i to waypoint i + 1
+    u: float  # unclamped position along the segment: 0 at its start, 1 at its end
+    distance_m: float  # from the query point to the clamped closest point
+
+
+def project_to_segment(p: Point, a: Point, b: Point) -> tuple[float, float]:
+    """(u, distance) of ``p`` against segment a→b; ``u`` is unclamped, the distance uses clamped u."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    L2 = dx * dx + dy * dy
+    if L2 == 0.0:
+        return 0.0, math.hypot(p[0] - a[0], p[1] - a[1])
+    u = ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / L2
+    uc = min(1.0, max(0.0, u))
+    return u, math.hypot(p[0] - (a[0] + uc * dx), p[1] - (a[1] + uc * dy))
+
+
+class RouteGeometry:
+    """A route polyline with cumulative lengths and the queries guidance needs."""
+
+    def __init__(self, waypoints: Sequence[Sequence[float]]) -> None:
+        pts: list[Point] = []
+        for w in waypoints:
+            x, y = float(w[0]), float(w[1])
+            if not (math.isfinite(x) and math.isfinite(y)):
+                raise ValueError(f"route waypoint {len(pts)} is not finite: {w!r}")
+            if not pts or (x, y) != pts[-1]:
+                pts.append((x, y))
+        if not pts:
+            raise ValueError("a route needs at least one waypoint")
+        self.points: tuple[Point, ...] = tuple(pts)
+        cum = [0.0]
+        for a, b in itertools.pairwise(pts):
+            cum.append(cum[-1] + math.hypot(b[0] - a[0], b[1] - a[1]))
+        self.cum_m: tuple[float, ...] = tuple(cum)
+
+    @property
+    def goal(self) -> Point:
+        return self.points[-1]
+
+    @property
+    def length_m(self) -> float:
+        return self.cum_m[-1]
+
+    @property
+    def last_index(self) -> int:
+        return len(self.points) - 1
+
+    def distance_to_path(self, p: Point) -> float:
+        """Shortest distance from ``p`` to the whole polyline (to the goal for a one-point route)."""
+        if len(self.points) == 1:
+            g = self.points[0]
+            return math.hypot(p[0] - g[0], p[1] - g[1])
+        return min(project_to_segment(p, a, b)[1] for a, b in itertools.pairwise(self.points))
+
+    def distance_to(self, p: Point, index: int) -> float:
+        """Straight-line distance from ``p`` to waypoint ``index``."""
+        w = self.points[index]
+        return math.hypot(p[0] - w[0], p[1] - w[1])
+
+    def bearing_to(self, p: Point, index: int) -> float:
+        """Compass bearing from ``p`` to waypoint ``index``."""
+        w = self.points[index]
+        return bearing_deg(w[0] - p[0], w[1] - p[1])
+
+    def leg_bearing(self, index: int) -> float:
+        """Bearing of the leg that ends at waypoint ``index`` (index ≥ 1)."""
+        a, b = self.points[index - 1], self.points[index]
+        return bearing_deg(b[0] - a[0], b[1] - a[1])
+
+    def turn_at(self, index: int) -> float:
+        """Signed turn at an inner waypoint (> 0 = right), 0 at the start and the goal."""
+        if index <= 0 or index >= self.last_index:
+            return 0.0
+        return wrap180(self.leg_bearing(index + 1) - self.leg_bearing(index))
+
+    def advance(self, p: Point, index: int, pass_radius_m: float) -> int:
+        """The waypoint to steer to next, given the current one.
+
+        Moves on while the current target is inside ``pass_radius_m`` or the user is already past
+        it along its leg (the projection on the leg ending at it lies beyond its end). Never moves
+        past the goal, never moves backwards.
+        """
+        i = max(1, index) if len(self.points) > 1 else 0
+        while i < self.last_index:
+            if self.distance_to(p, i) <= pass_radius_m:
+                i += 1
+                continue
+            u, _ = project_to_segment(p, self.points[i - 1], self.points[i])
+            if u >= 1.0:
+                i += 1
+                continue
+            break
+        return i
+
+    def remaining_m(self, p: Point, index: int) -> float:
+        """Distance still to walk: to waypoint ``index`` straight, then along the route."""
+        return self.distance_to(p, index) + (self.length_m - self.cum_m[index])
