@@ -1,0 +1,81 @@
+"""Replay a range or session log (CONTRACTS.md) as a live source.
+
+Yields every record of the log in file order with its recorded ``t`` (ranges, headings,
+buttons, and any other type the log holds unless ``kinds`` filters), sleeping the recorded gaps
+divided by ``speed``; ``speed=None`` replays as fast as possible. Damaged lines are skipped
+with a logging warning (a cut-off last line included). What it does not model: device loss,
+serial timing jitter, or the daemon's own clock (records keep the log's clock).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import math
+import time
+from collections.abc import AsyncIterator, Collection
+from pathlib import Path
+
+from uwbnav.drivers.base import Clock, RecordSource
+from uwbnav.errors import ConfigError
+from uwbnav.logs.reader import LogReport, iter_log
+from uwbnav.records import Record
+
+log = logging.getLogger(__name__)
+
+#: Hand control back to the loop this often when replaying as fast as possible.
+_YIELD_EVERY = 200
+
+
+class LogReplaySource(RecordSource):
+    """Records of a JSON Lines log, at recorded speed, a speed factor, or unthrottled."""
+
+    backend = "replay"
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        speed: float | None = 1.0,
+        kinds: Collection[str] | None = None,
+        clock: Clock = time.monotonic,
+    ) -> None:
+        super().__init__(clock=clock)
+        if speed is not None and (not math.isfinite(speed) or speed <= 0):
+            raise ConfigError(f"replay speed must be a positive number or None, got {speed!r}")
+        self.path = Path(path)
+        self.speed = speed
+        self.kinds = frozenset(kinds) if kinds is not None else None
+        self.report = LogReport(str(self.path))
+        self._closed = False
+
+    async def records(self) -> AsyncIterator[Record]:  # type: ignore[override]
+        """Yield the log's records; ends at the end of the file (or on :meth:`close`)."""
+        self.health.state = "ok"
+        self.health.detail = str(self.path)
+        t_prev: float | None = None
+        n = 0
+        for rec in iter_log(self.path, report=self.report, warn=self._warn):
+            if self._closed:
+                break
+            if self.kinds is not None and type(rec).TYPE not in self.kinds:
+                continue
+            if self.speed is not None and t_prev is not None and rec.t > t_prev:
+                await asyncio.sleep((rec.t - t_prev) / self.speed)
+            elif self.speed is None and n % _YIELD_EVERY == 0:
+                await asyncio.sleep(0)
+            t_prev = rec.t if t_prev is None else max(t_prev, rec.t)
+            n += 1
+            self.health.count("records")
+            yield rec
+        self.health.state = "closed"
+        self.health.detail = f"{self.path}: end of log"
+
+    def _warn(self, msg: str) -> None:
+        self.health.count("skipped_lines")
+        log.warning("replay: %s", msg)
+
+    async def close(self) -> None:
+        """Stop at the next record; idempotent."""
+        self._closed = True
+        await super().close()

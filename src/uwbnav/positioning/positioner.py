@@ -1,0 +1,415 @@
+"""The facade the daemon drives: ranges in, :class:`~uwbnav.records.Fix` records out.
+
+Three methods:
+
+* ``ls``: the paper's eq. 7 once per epoch (one range per anchor, collected within
+  ``epoch_window_s``);
+* ``robust``: the robust nonlinear fix once per epoch, with NLOS rejection and the common
+  range offset carried over from epoch to epoch;
+* ``filter`` (default): the range-by-range EKF, one fix per range once initialised from a
+  robust fix; gates NLOS ranges, restarts after a gap or a jump.
+
+``update`` never raises on bad data: NaN, negative or absurd ranges, unknown anchors and
+out-of-order times are skipped and counted in ``stats``. A fix not trustworthy for guidance
+has ``valid=False`` and says why in ``note``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Sequence
+
+import numpy as np
+
+from uwbnav.errors import AnchorError
+from uwbnav.positioning.anchors import Anchor, anchor_array
+from uwbnav.positioning.calibration import Calibration
+from uwbnav.positioning.ekf import RangeEKF
+from uwbnav.positioning.eq7 import needs_planar, solve_eq7
+from uwbnav.positioning.params import PositioningParams
+from uwbnav.positioning.quality import geometric_error_m, sigma_factor
+from uwbnav.positioning.robust import solve_robust
+from uwbnav.positioning.solution import Solution
+from uwbnav.records import Fix, Range
+
+METHODS = ("ls", "robust", "filter")
+
+#: Weight of a new epoch in the running common-offset estimate (robust mode, uncalibrated).
+_OFFSET_EMA = 0.1
+
+
+class Positioner:
+    """Turns a stream of ranges into fixes. See the module docstring for the methods."""
+
+    def __init__(
+        self,
+        anchors: Sequence[Anchor],
+        *,
+        method: str = "filter",
+        tag_height_m: float | None = None,
+        calibration: Calibration | None = None,
+        params: PositioningParams = PositioningParams(),  # noqa: B008 (frozen, so sharing is safe)
+    ) -> None:
+        if method not in METHODS:
+            raise AnchorError(f"unknown positioning method {method!r}; choose from {', '.join(METHODS)}")
+        if len(anchors) < 3:
+            raise AnchorError(f"{len(anchors)} anchor(s) configured, at least 3 are needed")
+        if tag_height_m is not None and not math.isfinite(tag_height_m):
+            raise AnchorError(f"tag height must be a finite number of metres, got {tag_height_m!r}")
+        self.anchors = list(anchors)
+        self.method = method
+        self.tag_height_m = tag_height_m
+        self.calibration = calibration
+        self.params = params
+        self._by_id = {a.id: a for a in self.anchors}
+        self._xyz = {a.id: np.array(a.xyz) for a in self.anchors}
+        self.planar = needs_planar(self.anchors) or tag_height_m is not None
+        self.stats: dict[str, int] = {}
+        self.last_ranges: dict[str, Range] = {}
+        self.reset()
+
+    # ---- public ------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget the track (keeps stats and the configured anchors)."""
+        self._epoch: dict[str, tuple[float, float, float]] = {}  # anchor -> (t, range, sigma factor)
+        self._epoch_t0: float | None = None
+        self._epoch_done = False
+        self._t_last: float | None = None
+        self._offset_est = 0.0
+        self._offset_n = 0
+        self._prev_fix: Fix | None = None
+        self._last_valid: Fix | None = None
+        self._ekf: RangeEKF | None = None
+        self._recent: dict[str, tuple[float, float, float]] = {}  # latest per anchor, filter init
+        self._applied_t: dict[str, float] = {}
+        self._last_applied_t = -math.inf
+        self._outcomes: deque[bool] = deque(maxlen=3 * len(self.anchors))  # True = gated
+        self._innov: deque[float] = deque(maxlen=2 * len(self.anchors))
+        self._z_est: float | None = self.tag_height_m
+        # The common offset is a property of the radios, not of the track: it survives restarts.
+        self._offset_carry: tuple[float, float, float] | None = None  # (t, offset, sigma)
+        self.last_ranges = {}
+
+    def update(self, rng: Range) -> Fix | None:
+        """Feed one range; returns a fix when one is due, else ``None``. Never raises on bad data."""
+        accepted = self._accept(rng)
+        if accepted is None:
+            return None
+        t, range_m, factor = accepted
+        try:
+            if self.method == "filter":
+                return self._filter_update(rng.anchor, t, range_m, factor)
+            return self._epoch_update(rng.anchor, t, range_m, factor)
+        except (np.linalg.LinAlgError, AnchorError, FloatingPointError, ValueError):
+            # Degenerate numbers (e.g. the tag exactly on an anchor): skip, count, carry on.
+            self._count("solver_failed")
+            return None
+
+    # ---- input checks ------------------------------------------------------------------------
+    def _count(self, key: str) -> None:
+        self.stats[key] = self.stats.get(key, 0) + 1
+
+    def _accept(self, rng: Range) -> tuple[float, float, float] | None:
+        p = self.params
+        if not isinstance(rng, Range):
+            self._count("not_a_range")
+            return None
+        if rng.anchor not in self._by_id:
+            self._count("unknown_anchor")
+            return None
+        try:
+            t, r = float(rng.t), float(rng.range_m)
+        except (TypeError, ValueError):
+            self._count("not_a_number")
+            return None
+        if not math.isfinite(t):
+            self._count("bad_time")
+            return None
+        if not math.isfinite(r):
+            self._count("not_finite")
+            return None
+        if r < p.min_range_m:
+            self._count("negative")
+            return None
+        if r > p.max_range_m:
+            self._count("too_far")
+            return None
+        if self._t_last is not None and t < self._t_last:
+            if self._t_last - t > p.max_gap_s:
+                self._count("clock_restart")  # a new recording or a restarted source
+                self.reset()
+            else:
+                self._count("out_of_order")
+                return None
+        self._t_last = t
+        self.last_ranges[rng.anchor] = rng
+        if self.calibration is not None:
+            r = self.calibration.correct(rng.anchor, r)
+        return t, r, sigma_factor(rng)
+
+    # ---- ls / robust: one solve per epoch ----------------------------------------------------
+    def _epoch_update(self, anchor: str, t: float, range_m: float, factor: float) -> Fix | None:
+        fix: Fix | None = None
+        new_epoch = (
+            self._epoch_t0 is None or anchor in self._epoch or t - self._epoch_t0 > self.params.epoch_window_s
+        )
+        if new_epoch:
+            if not self._epoch_done and len(self._epoch) >= 3:
+                fix = self._solve_epoch()
+            self._epoch = {}
+            self._epoch_t0 = t
+            self._epoch_done = False
+        self._epoch[anchor] = (t, range_m, factor)
+        if len(self._epoch) == len(self.anchors):
+            fix = self._solve_epoch()
+            self._epoch_done = True
+        return fix
+
+    def _solve_epoch(self) -> Fix:
+        p = self.params
+        ranges = {a: v[1] for a, v in self._epoch.items()}
+        t = max(v[0] for v in self._epoch.values())
+        if self.method == "ls":
+            sol = solve_eq7(self.anchors, ranges, tag_height_m=self.tag_height_m, planar=self.planar)
+            xyz = anchor_array([self._by_id[a] for a in sol.anchors])
+            err = geometric_error_m(
+                xyz, sol.xyz, planar=sol.planar, sigma_m=p.range_sigma_m, residual_rms_m=sol.residual_m
+            )
+            sol = Solution(
+                sol.x_m, sol.y_m, sol.z_m, sol.anchors, sol.residual_m, sol.planar, err, note=sol.note
+            )
+        else:
+            calibrated = self.calibration is not None
+            sol = solve_robust(
+                self.anchors,
+                ranges,
+                tag_height_m=self.tag_height_m,
+                sigma_m=p.range_sigma_m,
+                gate_m=p.nlos_gate_m,
+                offset_prior_m=0.0 if calibrated else self._offset_est,
+                offset_sigma_m=p.calibrated_offset_sigma_m if calibrated else p.offset_prior_sigma_m,
+            )
+        fix = self._make_fix(t, sol)
+        if self.method == "robust" and fix.valid and len(sol.anchors) >= 4 and not sol.rejected:
+            self._offset_n += 1
+            w = max(_OFFSET_EMA, 1.0 / self._offset_n)
+            self._offset_est += w * (sol.offset_m - self._offset_est)
+        return fix
+
+    def _make_fix(self, t: float, sol: Solution) -> Fix:
+        p = self.params
+        notes = [sol.note] if sol.note else []
+        valid = True
+        if sol.residual_m > p.max_residual_m:
+            valid = False
+            notes.append(f"ranges disagree (residual {sol.residual_m:.2f} m)")
+        if not sol.error_m <= p.max_error_m:
+            valid = False
+            notes.append(f"weak geometry or noisy ranges (error {sol.error_m:.2f} m)")
+        if sol.ambiguous:
+            valid = False
+        if len(sol.anchors) < 4 and not self.planar:
+            valid = False
+            notes.append("3-D fix from fewer than 4 anchors")
+        if valid and self._jumped(t, sol.x_m, sol.y_m):
+            valid = False
+            notes.append("jump faster than walking; waiting for confirmation")
+        fix = Fix(
+            t=t,
+            x_m=sol.x_m,
+            y_m=sol.y_m,
+            z_m=sol.z_m,
+            method=self.method,
+            anchors=sol.anchors,
+            residual_m=sol.residual_m,
+            error_m=sol.error_m if math.isfinite(sol.error_m) else 99.0,
+            valid=valid,
+            planar=sol.planar,
+            note="; ".join(notes),
+        )
+        self._prev_fix = fix
+        if valid:
+            self._last_valid = fix
+        return fix
+
+    def _jumped(self, t: float, x: float, y: float) -> bool:
+        """True when the fix moved faster than walking from both the previous and the last valid fix."""
+        p = self.params
+
+        def too_fast(ref: Fix | None) -> bool:
+            if ref is None or t - ref.t > p.max_gap_s:
+                return False
+            dist = math.hypot(x - ref.x_m, y - ref.y_m)
+            # Allow the noise of two fixes on top of the walking distance.
+            return dist > p.max_speed_mps * max(t - ref.t, 0.0) + 3.0 * max(ref.error_m, p.range_sigma_m)
+
+        return too_fast(self._prev_fix) and too_fast(self._last_valid)
+
+    # ---- filter: one update per range --------------------------------------------------------
+    def _filter_update(self, anchor: str, t: float, range_m: float, factor: float) -> Fix | None:
+        p = self.params
+        self._recent[anchor] = (t, range_m, factor)
+        ekf = self._ekf
+        if ekf is not None and t - self._last_applied_t > p.max_gap_s:
+            self._count("reinit_gap")
+            self._drop_track()
+            ekf = None
+        if ekf is None:
+            ekf = self._try_init(t)
+            if ekf is None:
+                return None
+            return self._filter_fix(t, "filter started from a robust fix")
+        ekf.predict_to(t)
+        var = (p.range_sigma_m * factor) ** 2
+        y, s = ekf.innovation(self._xyz[anchor], range_m, var)
+        if abs(y) > max(p.gate_sigma * math.sqrt(s), p.gate_floor_m):
+            self._count("gated")
+            self._outcomes.append(True)
+            jumped = self._jump_fix(t, ekf)
+            if jumped is not None:
+                # An independent, self-consistent fix from every anchor disagrees with the track:
+                # the track is what is wrong (it followed a reflection, or the tag was carried).
+                self._count("reinit_jump")
+                self._drop_track()
+                self._start_track(t, jumped)
+                return self._filter_fix(t, "filter restarted after a jump")
+        else:
+            ekf.update(self._xyz[anchor], range_m, var)
+            self._outcomes.append(False)
+            self._applied_t[anchor] = t
+            self._last_applied_t = t
+            self._innov.append(y)
+        return self._filter_fix(t, "")
+
+    def _fresh(self, t: float) -> dict[str, tuple[float, float, float]]:
+        window = max(self.params.epoch_window_s, 0.5)
+        return {a: v for a, v in self._recent.items() if t - v[0] <= window}
+
+    def _jump_fix(self, t: float, ekf: RangeEKF) -> Solution | None:
+        """A robust fix from the latest range of every anchor when it proves the track wrong."""
+        p = self.params
+        fresh = self._fresh(t)
+        if len(fresh) < len(self.anchors) or len(fresh) < 4:
+            return None
+        off_prior, off_sigma = ekf.offset_m, self._offset_prior(t)[1]
+        sol = solve_robust(
+            self.anchors,
+            {a: v[1] for a, v in fresh.items()},
+            tag_height_m=self.tag_height_m,
+            sigma_m=p.range_sigma_m,
+            gate_m=p.nlos_gate_m,
+            offset_prior_m=off_prior,
+            offset_sigma_m=off_sigma,
+        )
+        if sol.ambiguous or sol.residual_m > p.max_residual_m / 2 or not sol.error_m <= p.max_error_m:
+            return None
+        pos = ekf.position
+        dist = math.hypot(sol.x_m - pos[0], sol.y_m - pos[1])
+        if dist <= max(p.gate_sigma * ekf.horizontal_sigma_m, p.nlos_gate_m) + sol.error_m:
+            return None
+        return sol
+
+    def _drop_track(self) -> None:
+        ekf = self._ekf
+        if ekf is not None and ekf.t is not None:
+            self._offset_carry = (ekf.t, ekf.offset_m, math.sqrt(max(float(ekf.kf.P[-1, -1]), 0.0)))
+        self._ekf = None
+
+    def _offset_prior(self, t: float) -> tuple[float, float]:
+        p = self.params
+        base = p.calibrated_offset_sigma_m if self.calibration is not None else p.offset_prior_sigma_m
+        if self._offset_carry is None:
+            return 0.0, base
+        t0, b, sb = self._offset_carry
+        sigma = math.sqrt(sb**2 + max(t - t0, 0.0) * p.offset_walk_m**2)
+        return b, min(max(sigma, 0.02), base) if base > 0 else sigma
+
+    def _try_init(self, t: float) -> RangeEKF | None:
+        p = self.params
+        fresh = self._fresh(t)
+        if len(fresh) < 3:
+            return None
+        # Wait for every anchor while they are still arriving: with all of them the robust fix
+        # can reject an NLOS range; with three it cannot.
+        if len(fresh) < len(self.anchors) and t - min(v[0] for v in fresh.values()) < p.epoch_window_s:
+            return None
+        off_prior, off_sigma = self._offset_prior(t)
+        sol = solve_robust(
+            self.anchors,
+            {a: v[1] for a, v in fresh.items()},
+            tag_height_m=self.tag_height_m,
+            sigma_m=p.range_sigma_m,
+            gate_m=p.nlos_gate_m,
+            offset_prior_m=off_prior,
+            offset_sigma_m=off_sigma,
+        )
+        if sol.ambiguous or sol.residual_m > p.max_residual_m or not sol.error_m <= p.max_error_m:
+            # Do not start a track from an inconsistent epoch; the next range brings another.
+            self._count("init_rejected")
+            return None
+        return self._start_track(t, sol)
+
+    def _start_track(self, t: float, sol: Solution) -> RangeEKF:
+        p = self.params
+        off_sigma = self._offset_prior(t)[1]
+        if self._z_est is None:
+            self._z_est = sol.z_m
+        ekf = RangeEKF(
+            planar=self.planar,
+            z_m=self._z_est if self.planar else sol.z_m,
+            range_sigma_m=p.range_sigma_m,
+            accel_sigma_mps2=p.accel_sigma_mps2,
+            offset_walk_m=p.offset_walk_m,
+        )
+        ekf.init(
+            t, sol.xyz, pos_sigma_m=max(sol.error_m, 0.1), offset_m=sol.offset_m, offset_sigma_m=off_sigma
+        )
+        self._ekf = ekf
+        self._count("init")
+        now = t
+        self._applied_t = {a: now for a in sol.anchors}
+        self._last_applied_t = now
+        self._outcomes.clear()
+        self._innov.clear()
+        self._innov.append(sol.residual_m)
+        return ekf
+
+    def _filter_fix(self, t: float, note: str) -> Fix:
+        p = self.params
+        ekf = self._ekf
+        assert ekf is not None
+        pos = ekf.position
+        err = ekf.horizontal_sigma_m
+        fresh = tuple(sorted(a for a, ta in self._applied_t.items() if t - ta <= p.anchor_stale_s))
+        notes = [note] if note else []
+        valid = True
+        if len(fresh) < 3:
+            valid = False
+            notes.append(f"only {len(fresh)} anchor(s) heard recently")
+        if not err <= p.max_error_m:
+            valid = False
+            notes.append(f"uncertain position (error {err:.2f} m)")
+        if sum(self._outcomes) > p.gated_fraction_max * max(len(self._outcomes), len(self.anchors)):
+            valid = False
+            notes.append("recent ranges disagree with the track")
+        if self.planar and self.tag_height_m is None:
+            notes.append("tag height not configured: z estimated below the anchor plane")
+        resid = math.sqrt(sum(v * v for v in self._innov) / len(self._innov)) if self._innov else 0.0
+        fix = Fix(
+            t=t,
+            x_m=float(pos[0]),
+            y_m=float(pos[1]),
+            z_m=float(pos[2]),
+            method="filter",
+            anchors=fresh,
+            residual_m=resid,
+            error_m=err,
+            valid=valid,
+            planar=self.planar,
+            note="; ".join(notes),
+        )
+        self._prev_fix = fix
+        if valid:
+            self._last_valid = fix
+        return fix

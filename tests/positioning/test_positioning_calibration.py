@@ -1,0 +1,53 @@
+import json
+
+import pytest
+from positioning_helpers import SQUARE, epoch
+
+from uwbnav.errors import CalibrationError
+from uwbnav.positioning import Calibration, Positioner, calibrate, load_calibration
+
+H = 1.6
+OFFSETS = {"A1": 0.12, "A2": 0.25, "A3": 0.18, "A4": 0.05}
+
+
+def test_calibrate_recovers_per_anchor_offsets_and_roundtrips(tmp_path):
+    ranges = [r for k in range(30) for r in epoch(SQUARE, 0.1 * k, 2.0, 3.0, H, extra=OFFSETS)]
+    cal = calibrate(SQUARE, ranges, (2.0, 3.0, H))
+    assert cal.offsets_m == pytest.approx(OFFSETS, abs=1e-6)
+    path = tmp_path / "calib.json"
+    cal.save(path)
+    again = load_calibration(path)
+    assert again.offsets_m == pytest.approx(OFFSETS, abs=1e-4)
+    assert json.loads(path.read_text())["at"] == [2.0, 3.0, H]
+
+
+def test_calibration_removes_the_offsets_from_fixes():
+    ranges = [r for k in range(20) for r in epoch(SQUARE, 0.1 * k, 5.0, 2.0, H, extra=OFFSETS)]
+    pos = Positioner(SQUARE, method="ls", tag_height_m=H, calibration=Calibration(OFFSETS))
+    fixes = [f for r in ranges if (f := pos.update(r))]
+    assert (fixes[-1].x_m, fixes[-1].y_m) == pytest.approx((5.0, 2.0), abs=1e-6)
+
+
+def test_calibrate_refuses_too_few_ranges_and_absurd_offsets():
+    with pytest.raises(CalibrationError, match="too few ranges"):
+        calibrate(SQUARE, epoch(SQUARE, 0.0, 2, 3, H), (2.0, 3.0, H))
+    ranges = [r for k in range(20) for r in epoch(SQUARE, 0.1 * k, 2.0, 3.0, H)]
+    with pytest.raises(CalibrationError, match="check the --at point"):
+        calibrate(SQUARE, ranges, (6.0, 6.0, H))
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("[1, 2]", "'offsets_m'"),
+        ('{"offsets_m": {"A1": "x"}}', "offsets_m.A1"),
+        ('{"offsets_m": {"A1": 9.0}}', "implausible"),
+        ("{", "not valid JSON"),
+    ],
+)
+def test_bad_calibration_files_name_file_and_key(tmp_path, text, needle):
+    p = tmp_path / "calib.json"
+    p.write_text(text)
+    with pytest.raises(CalibrationError) as e:
+        load_calibration(p)
+    assert needle in str(e.value) and "calib.json" in str(e.value)

@@ -1,0 +1,127 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from uwbnav.cli.main import main
+
+STATIC = "lias-static-corners"
+
+
+def _run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "uwbnav", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def _head(src, dst, n, *, cut_last=False):
+    lines = src.read_text().splitlines(keepends=True)[:n]
+    if cut_last:
+        lines[-1] = lines[-1][: len(lines[-1]) // 2]
+    dst.write_text("".join(lines))
+
+
+@pytest.mark.parametrize("method", ["ls", "robust", "filter"])
+def test_locate_prints_json_lines_fixes(data_dir, tmp_path, method):
+    d = data_dir / STATIC
+    log = tmp_path / "r.jsonl"
+    _head(d / "ranges.jsonl", log, 80, cut_last=True)  # a crash cut the last line
+    p = _run(
+        "locate",
+        "--anchors",
+        str(d / "anchors.json"),
+        str(log),
+        "--method",
+        method,
+        "--tag-height",
+        "0.965",
+        "--json",
+    )
+    assert p.returncode == 0, p.stderr
+    fixes = [json.loads(line) for line in p.stdout.splitlines()]
+    assert len(fixes) >= 15
+    for f in fixes:
+        assert {"t", "x", "y", "z", "valid", "method"} <= set(f)
+        assert f["method"] == method
+    assert "cut off" in p.stderr
+
+
+def test_locate_skips_garbage_lines_with_a_warning(data_dir, tmp_path):
+    d = data_dir / STATIC
+    log = tmp_path / "r.jsonl"
+    lines = (d / "ranges.jsonl").read_text().splitlines()[:40]
+    lines.insert(5, "garbage {")
+    lines.insert(9, '{"t": 1.0, "anchor": "A1", "range_m": "NaN"}')
+    lines.insert(12, '{"t": 1.0, "anchor": "A0", "range_m": 200.0}')
+    log.write_text("\n".join(lines) + "\n")
+    p = _run("locate", "--anchors", str(d / "anchors.json"), str(log), "--tag-height", "0.965")
+    assert p.returncode == 0, p.stderr
+    assert ":6: not valid JSON" in p.stderr
+    assert p.stdout.count("\n") >= 8
+
+
+def test_locate_bad_files_exit_2_with_one_line(data_dir, tmp_path, capsys):
+    d = data_dir / STATIC
+    bad = tmp_path / "anchors.json"
+    bad.write_text('{"anchors": [{"id": "A1", "x": 0, "y": 0}]}')
+    assert main(["locate", "--anchors", str(bad), str(d / "ranges.jsonl")]) == 2
+    err = capsys.readouterr().err
+    assert err.strip().count("\n") == 0 and "missing key 'z'" in err
+    assert main(["locate", "--anchors", str(d / "anchors.json"), str(tmp_path / "none.jsonl")]) == 2
+    assert "no such log file" in capsys.readouterr().err
+    rc = main(
+        ["locate", "--anchors", str(d / "anchors.json"), str(d / "ranges.jsonl"), "--calibration", str(bad)]
+    )
+    assert rc == 2 and "offsets_m" in capsys.readouterr().err
+
+
+def test_calibrate_then_locate_with_the_calibration(data_dir, tmp_path):
+    d = data_dir / STATIC
+    log = tmp_path / "p1.jsonl"
+    _head(d / "ranges.jsonl", log, 200)  # the first static point
+    first = json.loads((d / "truth.jsonl").read_text().splitlines()[0])
+    out = tmp_path / "calib.json"
+    p = _run(
+        "calibrate",
+        "--anchors",
+        str(d / "anchors.json"),
+        str(log),
+        f"--at={first['x']},{first['y']},{first['z']}",
+        "-o",
+        str(out),
+    )  # "=": x < 0
+    assert p.returncode == 0, p.stderr
+    offsets = json.loads(out.read_text())["offsets_m"]
+    assert set(offsets) == {"A0", "A2", "A4", "A6"}
+    assert all(0.1 < v < 0.3 for v in offsets.values())  # the README: ranges read 10-27 cm long
+    p = _run(
+        "locate",
+        "--anchors",
+        str(d / "anchors.json"),
+        str(log),
+        "--calibration",
+        str(out),
+        "--method",
+        "ls",
+        "--tag-height",
+        "0.965",
+    )
+    fixes = [json.loads(line) for line in p.stdout.splitlines()]
+    err = max(abs(f["x"] - first["x"]) + abs(f["y"] - first["y"]) for f in fixes)
+    assert err < 0.1
+
+
+def test_calibrate_without_height_is_bad_usage(data_dir, tmp_path, capsys):
+    d = data_dir / STATIC
+    rc = main(
+        [
+            "calibrate",
+            "--anchors",
+            str(d / "anchors.json"),
+            str(d / "ranges.jsonl"),
+            "--at",
+            "1,2",
+            "-o",
+            str(tmp_path / "c.json"),
+        ]
+    )
+    assert rc == 2 and "--tag-height" in capsys.readouterr().err

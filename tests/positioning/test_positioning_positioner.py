@@ -1,0 +1,149 @@
+import math
+
+import numpy as np
+import pytest
+from positioning_helpers import SQUARE, epoch, true_range
+
+from uwbnav.errors import AnchorError, ConfigError
+from uwbnav.positioning import Positioner, PositioningParams
+from uwbnav.records import Range
+
+H = 1.6
+
+
+def _walk(t_end=20.0, rate_hz=40.0, noise=0.0, seed=0):
+    """A walk around the room, ranges one anchor at a time (round robin), like arduino-dw1000."""
+    rng = np.random.default_rng(seed)
+    out, truth = [], []
+    n = int(t_end * rate_hz)
+    for k in range(n):
+        t = k / rate_hz
+        x = 3.75 + 2.5 * math.cos(0.25 * t)
+        y = 3.75 + 2.5 * math.sin(0.25 * t)
+        a = SQUARE[k % 4]
+        out.append(Range(t=t, anchor=a.id, range_m=true_range(a, x, y, H) + rng.normal(0, noise)))
+        truth.append((t, x, y))
+    return out, truth
+
+
+@pytest.mark.parametrize("method", ["ls", "robust", "filter"])
+def test_static_exact_ranges_give_exact_valid_fixes(method):
+    pos = Positioner(SQUARE, method=method, tag_height_m=H)
+    fixes = [f for k in range(10) for r in epoch(SQUARE, 0.1 * k, 2.5, 1.5, H) if (f := pos.update(r))]
+    assert fixes and all(f.valid for f in fixes[-3:])
+    assert fixes[-1].method == method and fixes[-1].planar
+    assert (fixes[-1].x_m, fixes[-1].y_m) == pytest.approx((2.5, 1.5), abs=0.02)
+
+
+def test_ls_and_robust_solve_once_per_epoch():
+    pos = Positioner(SQUARE, method="ls", tag_height_m=H)
+    fixes = [pos.update(r) for k in range(5) for r in epoch(SQUARE, 0.2 * k, 3, 3, H)]
+    assert sum(f is not None for f in fixes) == 5
+    assert fixes[3] is not None and fixes[3].anchors == ("A1", "A2", "A3", "A4")
+
+
+def test_filter_tracks_ranges_arriving_one_at_a_time():
+    ranges, truth = _walk(noise=0.05)
+    pos = Positioner(SQUARE, method="filter", tag_height_m=H)
+    errs = []
+    for r, (t, x, y) in zip(ranges, truth, strict=True):
+        f = pos.update(r)
+        if f is not None and f.valid and t > 2.0:
+            errs.append(math.hypot(f.x_m - x, f.y_m - y))
+    assert len(errs) > 0.9 * len(ranges[80:])
+    assert float(np.sqrt(np.mean(np.square(errs)))) < 0.08
+
+
+def test_filter_gates_nlos_spikes():
+    ranges, truth = _walk(noise=0.03)
+    spiked = [
+        Range(r.t, r.anchor, r.range_m + (1.5 if k % 37 == 0 and k > 100 else 0.0))
+        for k, r in enumerate(ranges)
+    ]
+    pos = Positioner(SQUARE, method="filter", tag_height_m=H)
+    worst = 0.0
+    for r, (t, x, y) in zip(spiked, truth, strict=True):
+        f = pos.update(r)
+        if f is not None and f.valid and t > 2.0:
+            worst = max(worst, math.hypot(f.x_m - x, f.y_m - y))
+    assert pos.stats.get("gated", 0) >= 15
+    assert worst < 0.25
+
+
+def test_filter_restarts_after_a_gap_and_after_a_jump():
+    pos = Positioner(SQUARE, method="filter", tag_height_m=H)
+    for k in range(20):
+        for r in epoch(SQUARE, 0.1 * k, 2.0, 2.0, H):
+            pos.update(r)
+    # 5 s of silence, then the tag is elsewhere.
+    fixes = [pos.update(r) for k in range(5) for r in epoch(SQUARE, 7.0 + 0.1 * k, 5.0, 6.0, H)]
+    assert pos.stats["reinit_gap"] == 1
+    last = fixes[-1]
+    assert last is not None and last.valid and (last.x_m, last.y_m) == pytest.approx((5.0, 6.0), abs=0.05)
+    # Now a jump without a gap (the track was wrong): it must restart, not stay invalid forever.
+    fixes = [pos.update(r) for k in range(30) for r in epoch(SQUARE, 8.0 + 0.1 * k, 1.0, 1.0, H)]
+    assert pos.stats["reinit_jump"] >= 1
+    assert fixes[-1] is not None and fixes[-1].valid
+    assert (fixes[-1].x_m, fixes[-1].y_m) == pytest.approx((1.0, 1.0), abs=0.05)
+
+
+@pytest.mark.parametrize("method", ["ls", "robust", "filter"])
+def test_bad_ranges_are_skipped_and_counted_never_raised(method):
+    pos = Positioner(SQUARE, method=method, tag_height_m=H)
+    bad = [
+        Range(0.0, "A1", math.nan),
+        Range(0.0, "A1", -3.0),
+        Range(0.0, "A2", 200.0),
+        Range(0.0, "ZZ", 3.0),
+        Range(math.inf, "A1", 3.0),
+        Range(0.0, "A3", math.inf),
+    ]
+    assert all(pos.update(r) is None for r in bad)
+    assert pos.stats == {"not_finite": 2, "negative": 1, "too_far": 1, "unknown_anchor": 1, "bad_time": 1}
+    assert pos.last_ranges == {}
+    pos.update(Range(0.0, "A1", 3.0))
+    assert pos.last_ranges["A1"].range_m == 3.0
+
+
+@pytest.mark.parametrize("method", ["ls", "robust", "filter"])
+def test_two_anchors_never_give_a_valid_fix(method):
+    pos = Positioner(SQUARE, method=method, tag_height_m=H)
+    fixes = [pos.update(r) for k in range(30) for r in epoch(SQUARE[:2], 0.1 * k, 3, 3, H)]
+    assert not any(f is not None and f.valid for f in fixes)
+
+
+def test_anchor_dropping_out_degrades_filter_fix_honestly():
+    pos = Positioner(SQUARE, method="filter", tag_height_m=H)
+    for k in range(10):
+        for r in epoch(SQUARE, 0.1 * k, 3, 3, H):
+            pos.update(r)
+    fixes = [pos.update(r) for k in range(30) for r in epoch(SQUARE[:2], 1.0 + 0.1 * k, 3, 3, H)]
+    assert fixes[-1] is not None and not fixes[-1].valid
+    assert "anchor(s) heard recently" in fixes[-1].note
+
+
+def test_out_of_order_ranges_are_skipped_and_a_restarted_clock_resets():
+    pos = Positioner(SQUARE, method="filter", tag_height_m=H)
+    for r in epoch(SQUARE, 10.0, 3, 3, H):
+        pos.update(r)
+    assert pos.update(Range(9.9, "A1", 3.0)) is None
+    assert pos.stats["out_of_order"] == 1
+    pos.update(Range(0.0, "A1", 3.0))
+    assert pos.stats["clock_restart"] == 1
+
+
+def test_constructor_rejects_bad_configuration():
+    with pytest.raises(AnchorError, match="unknown positioning method"):
+        Positioner(SQUARE, method="magic")
+    with pytest.raises(AnchorError, match="at least 3"):
+        Positioner(SQUARE[:2])
+    with pytest.raises(ConfigError, match=r"positioning\.gate_sigma"):
+        PositioningParams(gate_sigma=0.0)
+
+
+def test_params_declare_unit_bounds_and_reason():
+    from dataclasses import fields
+
+    for f in fields(PositioningParams):
+        assert {"unit", "min", "max", "doc"} <= set(f.metadata), f.name
+        assert f.metadata["min"] <= f.default <= f.metadata["max"], f.name
