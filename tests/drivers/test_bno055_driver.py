@@ -1,0 +1,255 @@
+"""BNO055 driver against the register-modelling fake bus (no mocks of the driver's own methods)."""
+
+from __future__ import annotations
+
+import errno
+import json
+import math
+
+import pytest
+
+from uwbnav.drivers import bno055_registers as reg
+from uwbnav.drivers.bno055 import CALIBRATION_FILE, LOST_AFTER_FAILURES, Bno055Source, probe_bno055
+from uwbnav.drivers.fake_smbus import FakeBno055, FakeSMBus
+from uwbnav.errors import ConfigError, DeviceNotFound
+from uwbnav.records import Heading
+
+
+def make_source(fake: FakeSMBus, tmp_path, **kw) -> Bno055Source:
+    kw.setdefault("rate_hz", 100.0)
+    return Bno055Source(
+        state_dir=tmp_path, smbus_factory=fake.factory(), sleep=lambda s: None, backoff_s=(0.001, 0.01), **kw
+    )
+
+
+async def take(src: Bno055Source, n: int) -> list[Heading]:
+    out: list[Heading] = []
+    async for rec in src:
+        out.append(rec)
+        if len(out) >= n:
+            break
+    return out
+
+
+async def test_cold_start_configures_chip_and_streams_heading(tmp_path):
+    bus, chip = FakeSMBus.with_bno055(yaw_deg=123.4, calib=(1, 3, 2, 0))
+    src = make_source(bus, tmp_path, axis_remap="P2")
+    recs = await take(src, 3)
+    await src.close()
+    assert chip.mode_name == "ndof"
+    assert (chip.regs[reg.AXIS_MAP_CONFIG], chip.regs[reg.AXIS_MAP_SIGN]) == reg.AXIS_REMAP_PRESETS["P2"]
+    assert chip.regs[reg.UNIT_SEL] == reg.UNIT_SEL_DEFAULT
+    assert chip.resets == 1
+    assert all(isinstance(r, Heading) for r in recs)
+    assert recs[0].yaw_deg == pytest.approx(123.4, abs=1 / 16)
+    assert recs[0].calib == (1, 3, 2, 0)
+    assert src.health.state == "closed"
+    assert src.health.counters["cold_starts"] == 1
+    # the config registers were written while the chip was in CONFIG mode, else the chip drops them
+    assert not (tmp_path / CALIBRATION_FILE).exists()
+
+
+async def test_warm_start_keeps_live_calibration(tmp_path):
+    bus, chip = FakeSMBus.with_bno055(yaw_deg=10.0)
+    chip.regs[reg.OPR_MODE] = reg.MODES["ndof"]  # the daemon restarted, the chip kept running
+    src = make_source(bus, tmp_path)
+    await take(src, 1)
+    await src.close()
+    assert chip.resets == 0
+    assert src.health.counters["warm_starts"] == 1
+
+
+async def test_heading_follows_chip_and_wraps(tmp_path):
+    bus, chip = FakeSMBus.with_bno055(yaw_deg=359.5)
+    src = make_source(bus, tmp_path)
+    seen = []
+    async for rec in src:
+        seen.append(rec.yaw_deg)
+        chip.yaw_deg = (chip.yaw_deg + 30.0) % 360.0
+        if len(seen) == 4:
+            break
+    await src.close()
+    assert seen == pytest.approx([359.5, 29.5, 59.5, 89.5], abs=0.07)
+    assert all(0.0 <= y < 360.0 for y in seen)
+
+
+async def test_saves_offsets_once_fully_calibrated_and_restores_them(tmp_path):
+    bus, chip = FakeSMBus.with_bno055(calib=(3, 3, 3, 3))
+    chip.learned_offsets = bytes([0xF0, 0xFF, 0x10, 0, 3, 0, *range(40, 56)])
+    src = make_source(bus, tmp_path)
+    await take(src, 3)
+    await src.close()
+    doc = json.loads((tmp_path / CALIBRATION_FILE).read_text())
+    assert doc["offsets"] == list(chip.learned_offsets)
+    assert doc["calib"] == [3, 3, 3, 3]
+    assert src.health.counters["calibration_saved"] == 1
+    assert chip.mode_name == "ndof"  # back in fusion after the CONFIG-mode read
+
+    # next boot: a fresh (power-cycled) chip gets the bytes back, written in CONFIG mode
+    bus2, chip2 = FakeSMBus.with_bno055(calib=(0, 0, 0, 0))
+    src2 = make_source(bus2, tmp_path)
+    await take(src2, 1)
+    await src2.close()
+    assert chip2.offsets == chip.learned_offsets
+    assert chip2.offsets_restored
+    assert src2.health.counters["calibration_restored"] == 1
+    offset_writes = [e for e in bus2.log if e[0] == "w" and e[2] == reg.OFFSETS_START]
+    assert len(offset_writes) == 1
+
+
+async def test_bad_calibration_file_is_ignored_with_a_count(tmp_path):
+    (tmp_path / CALIBRATION_FILE).write_text('{"offsets": [1, 2, 3]}')
+    bus, chip = FakeSMBus.with_bno055()
+    src = make_source(bus, tmp_path)
+    recs = await take(src, 1)
+    await src.close()
+    assert recs and not chip.offsets_restored
+    assert src.health.counters["calibration_file_bad"] == 1
+
+
+async def test_errno_121_is_retried_without_losing_samples(tmp_path):
+    bus, chip = FakeSMBus.with_bno055(yaw_deg=45.0)
+    src = make_source(bus, tmp_path)
+    n = 0
+    async for _rec in src:
+        n += 1
+        if n == 1:
+            chip.fail_next(2)  # two NACKs: the third attempt of the same transaction succeeds
+        if n == 3:
+            break
+    await src.close()
+    assert src.health.counters["retries"] >= 2
+    assert src.health.counters.get("failed_samples", 0) == 0
+
+
+async def test_disconnect_goes_degraded_then_lost_then_recovers(tmp_path):
+    bus, chip = FakeSMBus.with_bno055(yaw_deg=90.0, calib=(2, 3, 3, 1))
+    src = make_source(bus, tmp_path)
+    states: list[str] = []
+    it = aiter(src)
+    await anext(it)
+    assert src.health.state == "ok"
+    chip.disconnect()
+    chip.yaw_deg = 100.0
+    # drive the source while disconnected: it yields nothing, so watch its health from outside
+    import asyncio
+
+    task = asyncio.ensure_future(anext(it))
+    for _ in range(2000):
+        await asyncio.sleep(0.001)
+        if not states or states[-1] != src.health.state:
+            states.append(src.health.state)
+        if src.health.state == "lost" and src.health.counters.get("reconnects", 0) >= 2:
+            break
+    assert "degraded" in states and states[-1] == "lost"
+    assert "i2cdetect" in src.health.detail
+    chip.reconnect()
+    rec = await asyncio.wait_for(task, 5.0)
+    assert rec.yaw_deg == pytest.approx(100.0, abs=0.07)
+    assert src.health.state == "ok" and "recovered" in src.health.detail
+    assert src.health.counters["failed_samples"] >= LOST_AFTER_FAILURES
+    assert bus.opens >= 2  # the bus was closed and reopened
+    await src.close()
+
+
+async def test_brownout_reset_is_detected_and_chip_reconfigured(tmp_path):
+    bus, chip = FakeSMBus.with_bno055(yaw_deg=200.0, calib=(3, 3, 3, 3))
+    src = make_source(bus, tmp_path, axis_remap="P4")
+    await take(src, 2)
+    saved = (tmp_path / CALIBRATION_FILE).exists()
+    chip.brownout()
+    assert chip.mode_name == "config"
+    import asyncio
+
+    # after the reset the chip reads CONFIG mode; the driver notices on its next status read
+    src._next_status_t = -math.inf
+    rec = await asyncio.wait_for(anext(aiter(src)), 5.0)
+    await src.close()
+    assert saved
+    assert src.health.counters["chip_resets"] == 1
+    assert chip.mode_name == "ndof"
+    assert (chip.regs[reg.AXIS_MAP_CONFIG], chip.regs[reg.AXIS_MAP_SIGN]) == reg.AXIS_REMAP_PRESETS["P4"]
+    assert chip.offsets_restored  # the saved profile went back in
+    assert rec.yaw_deg == pytest.approx(200.0, abs=0.07)
+
+
+async def test_bit_flip_glitches_are_dropped(tmp_path):
+    bus, chip = FakeSMBus.with_bno055(yaw_deg=30.0)
+    chip.seed(7)
+    src = make_source(bus, tmp_path)
+    it = aiter(src)
+    first = await anext(it)
+    chip.glitch_next(40)  # every block read for a while has one byte with bit 7 flipped
+    got = [await anext(it) for _ in range(5)]
+    await src.close()
+    assert first.yaw_deg == pytest.approx(30.0, abs=0.07)
+    # every emitted heading is either true or within the small error a flipped low byte can cause
+    for rec in got:
+        assert abs((rec.yaw_deg - 30.0 + 180) % 360 - 180) <= 8.0 + 0.07
+    assert src.health.counters["glitches"] >= 1
+
+
+async def test_wrong_chip_id_raises_device_not_found(tmp_path):
+    bus, chip = FakeSMBus.with_bno055()
+    chip.regs[reg.CHIP_ID] = 0x55
+    src = make_source(bus, tmp_path)
+    with pytest.raises(DeviceNotFound, match="chip id 0x55"):
+        await take(src, 1)
+    await src.close()
+
+
+async def test_missing_bus_raises_clear_error(tmp_path):
+    bus, _chip = FakeSMBus.with_bno055()
+    src = make_source(bus, tmp_path, bus=3)
+    with pytest.raises(DeviceNotFound, match=r"/dev/i2c-3.*do_i2c"):
+        await take(src, 1)
+    await src.close()
+
+
+def test_bad_parameters_are_config_errors(tmp_path):
+    with pytest.raises(ConfigError, match="axis_remap"):
+        Bno055Source(state_dir=tmp_path, axis_remap="P9")
+    with pytest.raises(ConfigError, match="same source"):
+        Bno055Source(state_dir=tmp_path, axis_remap=(0x00, 0))
+    with pytest.raises(ConfigError, match="mode"):
+        Bno055Source(state_dir=tmp_path, mode="acconly")
+    with pytest.raises(ConfigError, match="rate_hz"):
+        Bno055Source(state_dir=tmp_path, rate_hz=0)
+
+
+def test_probe_reports_chip_self_test_calibration_and_heading():
+    bus, _chip = FakeSMBus.with_bno055(yaw_deg=77.0, calib=(3, 3, 2, 1))
+    out = probe_bno055(1, 0x28, smbus_factory=bus.factory(), sleep=lambda s: None)
+    assert out["ok"] is True
+    assert out["chip_id"] == "0xa0"
+    assert out["self_test"]["passed"] is True
+    assert out["calib"] == {"sys": 3, "gyro": 3, "accel": 2, "mag": 1}
+    assert out["heading_deg"] == pytest.approx(77.0, abs=0.07)
+    assert "CONFIG" in out["note"]
+    json.dumps(out)
+
+
+def test_probe_wrong_address_reports_instead_of_raising():
+    bus, _chip = FakeSMBus.with_bno055()
+    out = probe_bno055(1, 0x29, smbus_factory=bus.factory(), sleep=lambda s: None)
+    assert out["ok"] is False and "0x29" in out["error"]
+
+
+def test_fake_chip_models_config_only_writes_and_axis_map_rejection():
+    chip = FakeBno055()
+    bus = FakeSMBus(chips={0x28: chip})
+    bus.write_byte_data(0x28, reg.OPR_MODE, reg.MODES["ndof"])
+    assert bus.read_byte_data(0x28, reg.OPR_MODE) == reg.MODES["ndof"]
+    bus.write_byte_data(0x28, reg.AXIS_MAP_SIGN, 0x05)  # ignored outside CONFIG
+    assert bus.read_byte_data(0x28, reg.AXIS_MAP_SIGN) == 0x00
+    bus.write_byte_data(0x28, reg.OPR_MODE, reg.MODES["config"])
+    assert bus.read_i2c_block_data(0x28, reg.EUL_HEADING, 14) == [0] * 14  # no data in CONFIG
+    bus.write_byte_data(0x28, reg.AXIS_MAP_CONFIG, 0x00)  # X, Y, Z all from X: rejected
+    assert bus.read_byte_data(0x28, reg.AXIS_MAP_CONFIG) == 0x24
+    chip.fail_next(1, errno.EIO)
+    with pytest.raises(OSError) as exc:
+        bus.read_byte_data(0x28, reg.CHIP_ID)
+    assert exc.value.errno == errno.EIO
+    with pytest.raises(OSError) as exc:
+        bus.read_byte_data(0x30, reg.CHIP_ID)
+    assert exc.value.errno == errno.EREMOTEIO
