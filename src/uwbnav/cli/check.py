@@ -1,17 +1,216 @@
-"""`uwbnav check` (placeholder until its issue lands)."""
+"""``uwbnav check --config PATH [--seconds S] [--json]``: probe every configured device.
+
+Opens each source the config names and listens for ``--seconds`` (ranges per anchor, headings
+and their calibration, button events), identifies chips where the driver can (BNO055 chip id and
+self-test, DW1000 DEV_ID over SPI), checks the speech player and the state/log directories, and
+prints one line per item. Exit 0 only if every item is ok; 1 otherwise (2 for a bad config).
+Run it on the Pi before enabling the service, and whenever something seems wrong.
+"""
 
 from __future__ import annotations
 
 import argparse
+import asyncio
+import contextlib
+import json
+import os
+import shutil
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+from typing import Any
 
-from uwbnav.errors import UnsupportedError
+from uwbnav.daemon.config import DEFAULT_CONFIG_PATH, Config, load_config
+from uwbnav.records import ButtonEvent, Heading, Range
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
-    p = sub.add_parser("check", help="(not built yet)")
+    p = sub.add_parser("check", help="probe each configured device and report what it finds")
+    p.add_argument("--config", default=os.environ.get("UWBNAV_CONFIG", DEFAULT_CONFIG_PATH))
+    p.add_argument("--seconds", type=float, default=3.0, help="how long to listen to each source")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.set_defaults(func=run)
 
 
+def _item(name: str, ok: bool, detail: str, **extra: Any) -> dict[str, Any]:
+    return {"item": name, "ok": bool(ok), "detail": detail, **extra}
+
+
+def check_map(cfg: Config) -> tuple[dict[str, Any], Any, list[Any]]:
+    """Load the map and its anchors the way the daemon does."""
+    from uwbnav.daemon.wiring import build_anchors
+    from uwbnav.planning import load_map
+
+    try:
+        navmap = load_map(cfg.map.path)
+        anchors = build_anchors(cfg, navmap)
+    except (ValueError, OSError) as e:
+        return _item("map", False, str(e)), None, []
+    names = ", ".join(d.name for d in navmap.destinations) or "none"
+    detail = (
+        f"{cfg.map.path}: {navmap.grid.shape[1]}x{navmap.grid.shape[0]} cells at {navmap.resolution_m} m, "
+        f"{len(anchors)} anchors ({', '.join(a.id for a in anchors)}), destinations: {names}"
+    )
+    return _item("map", bool(navmap.destinations), detail), navmap, anchors
+
+
+async def _listen(source: Any, seconds: float) -> tuple[list[Any], str]:
+    got: list[Any] = []
+    error = ""
+
+    async def consume() -> None:
+        async for rec in source:
+            got.append(rec)
+
+    try:
+        await asyncio.wait_for(consume(), seconds)
+    except TimeoutError:
+        pass
+    except Exception as e:  # the probe reports; it never raises
+        error = f"{type(e).__name__}: {e}"
+    finally:
+        with contextlib.suppress(Exception):
+            await asyncio.wait_for(source.close(), 2.0)
+    return got, error
+
+
+def check_source(
+    cfg: Config, section: str, factory: Any, anchors: list[Any], seconds: float
+) -> dict[str, Any]:
+    """Open one source, listen, and judge what came."""
+    backend = cfg.sections[section]["backend"]
+    try:
+        src = factory(cfg, time.monotonic)
+    except (ValueError, OSError, ImportError) as e:
+        return _item(section, False, f"{backend}: cannot open: {e}")
+    recs, error = asyncio.run(_listen(src, seconds))
+    where = {
+        "uart": cfg.uwb.port,
+        "dwm1001-shell": cfg.uwb.port,
+        "dwm1001-tlv": cfg.uwb.port,
+        "bno055": f"i2c-{cfg.imu.i2c_bus} 0x{cfg.imu.address:02x}",
+    }.get(backend, "")
+    label = f"{backend} {where}".strip()
+    health = getattr(src, "health", None)
+    hdetail = f"; {health.detail}" if health is not None and health.detail else ""
+    if section == "uwb":
+        per = Counter(r.anchor for r in recs if isinstance(r, Range))
+        known = {a.id for a in anchors}
+        seen = ", ".join(f"{a} {n}" for a, n in sorted(per.items()))
+        missing = sorted(known - set(per))
+        unknown = sorted(set(per) - known)
+        ok = len(set(per) & known) >= 3 and not error
+        detail = f"{label}: ranges in {seconds:.0f} s: {seen or 'none'}"
+        if missing:
+            detail += f"; no ranges from {', '.join(missing)}"
+        if unknown:
+            detail += f"; ids not in the map: {', '.join(unknown)} (set uwb.anchor_ids)"
+        return _item(section, ok, detail + (f"; {error}" if error else "") + hdetail, ranges=dict(per))
+    if section == "imu":
+        hs = [r for r in recs if isinstance(r, Heading)]
+        if not hs:
+            return _item(
+                section,
+                False,
+                f"{label}: no heading in {seconds:.0f} s{'; ' + error if error else ''}{hdetail}",
+            )
+        last = hs[-1]
+        calib = "unknown" if last.calib is None else "/".join(str(c) for c in last.calib)
+        detail = f"{label}: {len(hs)} headings, last {last.yaw_deg:.1f}° raw, calibration sys/gyro/accel/mag {calib}"
+        if last.calib is not None and min(last.calib) < 2:
+            detail += " (move the head in a figure of eight to calibrate)"
+        return _item(section, not error, detail + hdetail, calib=list(last.calib) if last.calib else None)
+    evs = [r for r in recs if isinstance(r, ButtonEvent)]
+    detail = f"{label}: opened ({len(evs)} events while listening; press one to see it)"
+    if backend == "gpio":
+        b = cfg.buttons
+        detail = (
+            f"gpio select={b.select_pin} start={b.start_pin} cancel={b.cancel_pin}: opened, {len(evs)} events"
+        )
+    return _item(section, not error, detail + (f"; {error}" if error else "") + hdetail)
+
+
+def check_chips(cfg: Config) -> list[dict[str, Any]]:
+    """Chip identities the drivers can read directly."""
+    out = []
+    if cfg.imu.backend == "bno055":
+        from uwbnav.drivers.bno055 import probe_bno055
+
+        info = probe_bno055(cfg.imu.i2c_bus, cfg.imu.address)
+        detail = ", ".join(f"{k}={v}" for k, v in info.items() if k not in ("ok",))
+        out.append(_item("bno055", info.get("ok", False), detail, probe=info))
+    if cfg.uwb.backend == "spi":
+        from uwbnav.drivers.spi import probe_dw1000
+
+        try:
+            found = probe_dw1000(cfg.uwb.spi_bus, cfg.uwb.spi_device)
+            out.append(_item("dw1000", "DECA" in found.upper(), found))
+        except (OSError, ValueError) as e:
+            out.append(_item("dw1000", False, str(e)))
+    return out
+
+
+def check_speech(cfg: Config) -> dict[str, Any]:
+    """The player and TTS engine the speech backend needs."""
+    backend = cfg.speech.backend
+    if backend != "aplay":
+        return _item("speech", True, f"{backend}: no audio device needed")
+    missing = [p for p in ("aplay", "espeak-ng") if shutil.which(p) is None]
+    if missing:
+        return _item(
+            "speech", False, f"aplay: {', '.join(missing)} not installed (apt install alsa-utils espeak-ng)"
+        )
+    import subprocess
+
+    r = subprocess.run(["aplay", "-L"], capture_output=True, text=True, timeout=10)
+    devices = [ln for ln in r.stdout.splitlines() if ln and not ln.startswith(" ")]
+    dev = cfg.speech.device
+    ok = r.returncode == 0 and bool(devices) and (not dev or any(dev.split(":")[0] in d for d in devices))
+    detail = f"aplay device {dev or 'default'}; {len(devices)} ALSA devices" + (
+        "" if ok else f" ({r.stderr.strip()})"
+    )
+    return _item("speech", ok, detail)
+
+
+def check_dirs(cfg: Config) -> list[dict[str, Any]]:
+    """The state and log directories must be writable by this user."""
+    out = []
+    for name, d in (("state_dir", cfg.state_dir), ("log_dir", cfg.log_dir)):
+        try:
+            Path(d).mkdir(parents=True, exist_ok=True)
+            probe = Path(d) / f".uwbnav-check-{os.getpid()}"
+            probe.write_text("x")
+            probe.unlink()
+            out.append(_item(name, True, f"{d}: writable"))
+        except OSError as e:
+            out.append(_item(name, False, f"{d}: not writable ({e.strerror or e})"))
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
-    raise UnsupportedError("uwbnav check is not built yet")
+    """Probe everything; exit 0 only if all is well."""
+    from uwbnav.daemon import wiring
+
+    cfg = load_config(args.config)
+    items = []
+    map_item, _navmap, anchors = check_map(cfg)
+    items.append(map_item)
+    items += check_chips(cfg)
+    for section in ("uwb", "imu", "buttons"):
+        factory = wiring._factory(cfg, section)
+        if factory is None:
+            items.append(_item(section, True, "none configured"))
+            continue
+        items.append(check_source(cfg, section, factory, anchors, args.seconds))
+    items.append(check_speech(cfg))
+    items += check_dirs(cfg)
+    all_ok = all(i["ok"] for i in items)
+    if args.json:
+        print(json.dumps({"ok": all_ok, "items": items}, ensure_ascii=False, default=str))
+    else:
+        for i in items:
+            print(f"{'ok  ' if i['ok'] else 'FAIL'}  {i['item']:<9} {i['detail']}")
+        print("all ok" if all_ok else "problems found", file=sys.stderr)
+    return 0 if all_ok else 1

@@ -1,17 +1,84 @@
-"""`uwbnav demo` (placeholder until its issue lands)."""
+"""``uwbnav demo``: one simulated trip in the bundled room, the real daemon code, every instruction printed.
+
+Each line is what the simulated user heard: the simulated time, where they really stood, and the
+words. ``--speak`` also voices the instructions through the speech sink (espeak-ng + aplay) when
+a TTS engine works on this machine; the trip is simulated first (faster than real time) and then
+spoken in order.
+"""
 
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
-from uwbnav.errors import UnsupportedError
+#: A seed whose trip crosses the room with turns; any seed works.
+DEMO_SEED = 1
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
-    p = sub.add_parser("demo", help="(not built yet)")
+    p = sub.add_parser(
+        "demo",
+        help="one simulated trip in the bundled room, printing each spoken instruction",
+        description="Walk a simulated person through maps/lab with the real positioning, planning "
+        "and guidance code on simulated UWB, IMU and buttons.",
+    )
+    p.add_argument("--seed", type=int, default=DEMO_SEED, help=f"which trip (default {DEMO_SEED})")
+    p.add_argument("--map", default="lab", metavar="NAME|PATH", help="bundled map name or a map YAML")
+    p.add_argument("--speak", action="store_true", help="also say the instructions aloud (espeak-ng + aplay)")
+    p.add_argument("--plot", metavar="PNG", help="also draw the trip to this PNG")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    raise UnsupportedError("uwbnav demo is not built yet")
+    """Simulate the trip and print it; exit 1 if the trip failed."""
+    from uwbnav.cli.simulate import _map_path
+    from uwbnav.sim.trial import TrialSpec, run_trial
+
+    map_path = _map_path(args.map)
+    result = run_trial(TrialSpec(args.seed, map_path))
+    print(
+        f"Simulated trip in {map_path} (seed {args.seed}): from ({result.start_xy[0]:.2f}, "
+        f"{result.start_xy[1]:.2f}) to {result.destination} ({result.goal_xy[0]:.2f}, {result.goal_xy[1]:.2f}),"
+        f" optimal path {result.optimal_m:.1f} m"
+    )
+    for s in result.says:
+        print(f"  {s.t:6.1f} s  ({s.true_xy[0]:.2f}, {s.true_xy[1]:.2f})  {s.text}")
+    print(
+        f"{result.outcome}: walked {result.walked_m:.1f} m in {result.time_s:.1f} s "
+        f"(path ratio {result.path_ratio:.2f}); {'no collision' if not result.collision else 'COLLISION'}"
+    )
+    if args.plot:
+        from uwbnav.sim.plot import plot_trial
+
+        print(f"plot: {plot_trial(result, args.plot)}")
+    if args.speak:
+        from uwbnav.records import Say
+
+        _speak([Say(s.t, s.command, s.text) for s in result.says])
+    return 0 if result.success else 1
+
+
+def _speak(says: list) -> None:
+    """Voice the instructions one after another through the aplay speech sink, if it works here."""
+    import asyncio
+    import tempfile
+
+    async def go() -> None:
+        from uwbnav.drivers.speech import make_speaker
+
+        with tempfile.TemporaryDirectory(prefix="uwbnav-demo-") as cache:
+            speaker = make_speaker("aplay", cache_dir=Path(cache))
+            await speaker.start()
+            try:
+                for s in says:
+                    speaker.say(s, "en")
+                    await speaker.wait_idle()  # one at a time: nothing pre-empts the next line
+            finally:
+                await speaker.close()
+
+    try:
+        asyncio.run(go())
+    except (ImportError, OSError, RuntimeError, ValueError) as e:
+        print(f"--speak: speech unavailable ({e}); the instructions are printed above", file=sys.stderr)

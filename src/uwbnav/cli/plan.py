@@ -1,17 +1,69 @@
-"""`uwbnav plan` (placeholder until its issue lands)."""
+"""``uwbnav plan MAP --start X,Y --goal NAME|X,Y [--png OUT] [--json]``: plan one route."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
+from pathlib import Path
 
-from uwbnav.errors import UnsupportedError
+from uwbnav.errors import MapError
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
-    p = sub.add_parser("plan", help="(not built yet)")
+    p = sub.add_parser("plan", help="plan a route on a map (D* Lite, with clearance)")
+    p.add_argument("map", type=Path, metavar="MAP", help="ROS map YAML, .txt grid or layout.yaml")
+    p.add_argument("--start", required=True, metavar="X,Y", help="start position in map metres")
+    p.add_argument("--goal", required=True, metavar="NAME|X,Y", help="destination name or position")
+    p.add_argument("--png", type=Path, metavar="OUT", help="draw map, inflation, path and waypoints")
+    p.add_argument("--body-radius", type=float, metavar="M", help="walker body radius (default 0.25 m)")
+    p.add_argument("--json", action="store_true", help="print the route as one JSON object")
     p.set_defaults(func=run)
 
 
+def parse_xy(text: str, what: str) -> tuple[float, float]:
+    """``"1.5,2"`` → ``(1.5, 2.0)``; MapError (exit 2) naming the option otherwise."""
+    parts = text.replace(" ", "").split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        x, y = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise MapError(f"--{what}: expected X,Y in metres, got {text!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise MapError(f"--{what}: coordinates must be finite, got {text!r}")
+    return x, y
+
+
 def run(args: argparse.Namespace) -> int:
-    raise UnsupportedError("uwbnav plan is not built yet")
+    """Plan and print; exit 1 (with the reason) when the goal cannot be reached."""
+    import sys
+
+    from uwbnav.planning import PlanningParams, RoutePlanner, load_map
+
+    nav = load_map(args.map)
+    start = parse_xy(args.start, "start")
+    try:
+        goal = parse_xy(args.goal, "goal")
+    except MapError:
+        d = nav.destination(args.goal)  # not X,Y: a destination name (MapError lists the known ones)
+        goal = (d.x_m, d.y_m)
+    params = PlanningParams() if args.body_radius is None else PlanningParams(body_radius_m=args.body_radius)
+    planner = RoutePlanner(nav, params=params)
+    result = planner.plan(start, goal)
+    if args.png:
+        from uwbnav.planning.drawing import draw_route
+
+        draw_route(args.png, nav, planner.inflated, result)
+    if args.json:
+        print(json.dumps(result.to_dict()))
+    elif result.reachable:
+        print(
+            f"route {result.length_m:.2f} m, {len(result.waypoints_xy)} waypoints, {result.expanded} cells expanded"
+        )
+        for i, (x, y) in enumerate(result.waypoints_xy):
+            print(f"  {i}: {x:.2f}, {y:.2f}")
+    if result.note:
+        print(f"uwbnav plan: {result.note}", file=sys.stderr)
+    return 0 if result.reachable else 1

@@ -1,17 +1,98 @@
-"""`uwbnav replay` (placeholder until its issue lands)."""
+"""``uwbnav replay SESSION.jsonl [MORE.jsonl ...] --config PATH [--json] [--verify]``.
+
+Runs a session log (or a plain range log) through the same Navigator the daemon builds from
+``--config``, as fast as possible and deterministically, and prints what it produces. Rotated
+parts of one session are given in order. With ``--json`` every event is one JSON line; spoken
+ones are exactly ``{"t", "type": "say", "command", "text"}`` (CONTRACTS.md). ``--verify`` also
+compares the spoken instructions with the ones the log recorded and exits 1 if they differ.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 
-from uwbnav.errors import UnsupportedError
+from uwbnav.records import Fix, Route, Say, Status
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
-    p = sub.add_parser("replay", help="(not built yet)")
+    p = sub.add_parser(
+        "replay",
+        help="run a session log through the pipeline",
+        description="Run a session log through the daemon's Navigator and print the events.",
+    )
+    p.add_argument("logs", nargs="+", metavar="SESSION.jsonl", help="session log (rotated parts in order)")
+    p.add_argument("--config", required=True, help="the daemon config the log was recorded with")
+    p.add_argument("--json", action="store_true", help="JSON Lines on stdout")
+    p.add_argument(
+        "--verify", action="store_true", help="exit 1 unless the replay speaks what the log recorded"
+    )
     p.set_defaults(func=run)
 
 
+def _human(rec: object) -> str:
+    if isinstance(rec, Say):
+        return f"{rec.t:10.2f}  say     {rec.command}: {rec.text}"
+    if isinstance(rec, Fix):
+        ok = "valid" if rec.valid else "invalid"
+        return f"{rec.t:10.2f}  fix     x={rec.x_m:.2f} y={rec.y_m:.2f} ({ok}, ±{rec.error_m:.2f} m)"
+    if isinstance(rec, Route):
+        return f"{rec.t:10.2f}  plan    {rec.goal}: {len(rec.waypoints)} waypoints, {rec.length_m:.1f} m ({rec.reason})"
+    if isinstance(rec, Status):
+        return f"{rec.t:10.2f}  status  {rec.source} {rec.state} {rec.detail}".rstrip()
+    return f"{getattr(rec, 't', 0.0):10.2f}  {type(rec).__name__.lower()}"
+
+
 def run(args: argparse.Namespace) -> int:
-    raise UnsupportedError("uwbnav replay is not built yet")
+    """Replay and print; returns 0 (or 1 with --verify on a mismatch)."""
+    from uwbnav.daemon.config import load_config
+    from uwbnav.daemon.session_replay import ReplayReport, replay, say_event
+    from uwbnav.daemon.wiring import build_navigator
+    from uwbnav.planning import load_map
+
+    cfg = load_config(args.config)
+    nav = build_navigator(cfg)
+
+    def warn(msg: str) -> None:
+        print(f"uwbnav replay: warning: {msg}", file=sys.stderr)
+
+    rep = ReplayReport()
+    out = sys.stdout
+    for rec in replay(
+        args.logs, nav, catalog=nav.catalog, lang=cfg.daemon.lang, map_loader=load_map, report=rep, warn=warn
+    ):
+        if args.json:
+            d = say_event(rec) if isinstance(rec, Say) else rec.to_dict()
+            out.write(json.dumps(d, ensure_ascii=False) + "\n")
+        else:
+            out.write(_human(rec) + "\n")
+    out.flush()
+    print(
+        f"uwbnav replay: {rep.lines} lines, {rep.inputs} inputs, {rep.ticks} ticks, {rep.outputs} events, "
+        f"{len(rep.replayed_says)} spoken, {len(rep.skipped)} skipped",
+        file=sys.stderr,
+    )
+    if args.verify:
+        if rep.says_match:
+            print(
+                f"uwbnav replay: spoken instructions match the log ({len(rep.recorded_says)})",
+                file=sys.stderr,
+            )
+            return 0
+        print(
+            f"uwbnav replay: MISMATCH: {_first_difference(rep.recorded_says, rep.replayed_says)}",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
+
+
+def _first_difference(recorded: list[dict], replayed: list[dict]) -> str:
+    for i, (a, b) in enumerate(zip(recorded, replayed, strict=False)):
+        if a != b:
+            return f"instruction {i}: recorded {a}, replayed {b}"
+    if len(recorded) != len(replayed):
+        return f"recorded {len(recorded)} instructions, replayed {len(replayed)}"
+    return "none"

@@ -1,17 +1,159 @@
-"""`uwbnav simulate` (placeholder until its issue lands)."""
+"""``uwbnav simulate``: a batch of simulated trips, or the paper's Table II (``--table2``)."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
+from pathlib import Path
 
-from uwbnav.errors import UnsupportedError
+from uwbnav.errors import ConfigError, MapError
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
-    p = sub.add_parser("simulate", help="(not built yet)")
+    p = sub.add_parser(
+        "simulate",
+        help="run N seeded simulated trips (or --table2) and summarise them",
+        description="Simulated trips with the real daemon code: random start/destination pairs in a "
+        "bundled map. Scenario 'static': the room is the map; 'rearranged': the furniture has moved "
+        "(half the trials get the new map before the trip, half while walking).",
+    )
+    p.add_argument("--scenario", choices=("static", "rearranged"), default="static")
+    p.add_argument("--trials", type=int, default=20, help="number of trips (default 20)")
+    p.add_argument("--seed", type=int, default=0, help="batch seed (default 0)")
+    p.add_argument(
+        "--map", default="lab", metavar="NAME|PATH", help="bundled map name or a map YAML (default lab)"
+    )
+    p.add_argument(
+        "--config", metavar="PATH", help="daemon config whose tunables to use (default examples/sim.toml)"
+    )
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: CPUs, at most 2)")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument(
+        "--plot", metavar="DIR", help="write PNGs of the first few trials (and every failure) to DIR"
+    )
+    p.add_argument(
+        "--plot-count", type=int, default=4, metavar="N", help="how many trials --plot draws besides failures"
+    )
+    p.add_argument(
+        "--table2", action="store_true", help="print the Table II reproduction (eq. 7 at P1..P5) and exit"
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=run)
 
 
+def _map_path(arg: str) -> str:
+    from uwbnav.sim.trial import bundled_map
+
+    p = Path(arg)
+    if p.suffix in (".yaml", ".yml"):
+        if not p.is_file():
+            raise MapError(f"{p}: no such map file")
+        return str(p)
+    return str(bundled_map(arg))
+
+
 def run(args: argparse.Namespace) -> int:
-    raise UnsupportedError("uwbnav simulate is not built yet")
+    """Run the batch (or Table II) and print the summary."""
+    map_path = _map_path(args.map)
+    if args.config and not Path(args.config).is_file():
+        raise ConfigError(f"{args.config}: no such config file")
+    if args.table2:
+        return _table2(args, map_path)
+    if args.trials < 1:
+        raise ValueError(f"--trials must be at least 1, got {args.trials}")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be at least 1, got {args.workers}")
+    from uwbnav.sim.batch import ProgressBar, run_batch
+
+    bar = ProgressBar(args.trials, sys.stderr)
+    if args.no_progress or args.trials < 5:
+        bar.enabled = False
+    summary = run_batch(
+        args.scenario,
+        args.trials,
+        args.seed,
+        map_path,
+        config_path=args.config,
+        workers=args.workers,
+        progress=lambda r: bar.update(r.success),
+    )
+    d = summary.to_dict()
+    if args.plot:
+        d["plots"] = _plots(args, summary)
+    if args.json:
+        print(json.dumps(d))
+        return 0
+    print(f"scenario {d['scenario']}, seed {d['seed']}, map {map_path}")
+    print(f"  trials        {d['trials']}")
+    print(f"  successes     {d['successes']} ({100 * d['success_rate']:.1f} %)")
+    print(f"  collisions    {d['collisions']}")
+    print(f"  mean time     {d['mean_time_s']:.1f} s")
+    print(f"  path ratio    {d['path_ratio']:.3f} (walked / optimal, successful trips)")
+    if d["scenario"] == "rearranged":
+        print(
+            f"  map before    {_pct(d['success_rate_before'])}   map during  {_pct(d['success_rate_during'])}"
+        )
+    print(f"  outcomes      {', '.join(f'{k} {v}' for k, v in sorted(d['outcomes'].items()))}")
+    if d["failed_seeds"]:
+        print(f"  failed seeds  {' '.join(str(s) for s in d['failed_seeds'][:20])}")
+    print(f"  wall time     {d['wall_s']:.1f} s")
+    for p in d.get("plots", []):
+        print(f"  plot          {p}")
+    return 0
+
+
+def _pct(v: float | None) -> str:
+    return "n/a" if v is None else f"{100 * v:.1f} %"
+
+
+def _plots(args: argparse.Namespace, summary) -> list[str]:
+    """Re-run the chosen trials in-process (deterministic) for full tracks and draw them."""
+    from uwbnav.sim.batch import trial_specs
+    from uwbnav.sim.plot import plot_trial
+    from uwbnav.sim.trial import run_trial
+
+    specs = trial_specs(args.scenario, args.trials, args.seed, _map_path(args.map), args.config)
+    chosen = set(range(min(args.plot_count, len(specs))))
+    chosen |= {i for i, r in enumerate(summary.results) if not r.success}
+    out = []
+    for i in sorted(chosen)[: max(args.plot_count, 0) + 20]:
+        r = run_trial(specs[i])
+        path = Path(args.plot) / f"trial-{args.scenario}-{r.seed}-{r.outcome}.png"
+        out.append(str(plot_trial(r, path)))
+    return out
+
+
+def _table2(args: argparse.Namespace, map_path: str) -> int:
+    from uwbnav.planning import load_map
+    from uwbnav.sim.radio import sim_anchors
+    from uwbnav.sim.table2 import average, format_table2, reproduce_table2
+    from uwbnav.sim.trial import room_occupancy
+
+    navmap = load_map(map_path)
+    anchors = sim_anchors(navmap.anchors)
+    rows = reproduce_table2(anchors, room_occupancy(navmap, map_path), seed=args.seed)
+    if args.json:
+        m, x, r = average(rows)
+        print(
+            json.dumps(
+                {
+                    "rows": [
+                        {
+                            "point": row.name,
+                            "x": row.x_m,
+                            "y": row.y_m,
+                            "mean_cm": round(row.mean_cm, 2),
+                            "max_cm": round(row.max_cm, 2),
+                            "rmse_cm": round(row.rmse_cm, 2),
+                        }
+                        for row in rows
+                    ],
+                    "average": {"mean_cm": round(m, 2), "max_cm": round(x, 2), "rmse_cm": round(r, 2)},
+                }
+            )
+        )
+        return 0
+    print(format_table2(rows))
+    return 0

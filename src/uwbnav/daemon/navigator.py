@@ -173,11 +173,14 @@ class Navigator:
         self.last_fix = fix
         if fix.valid:
             self.last_valid_fix = fix
+        # The guide hears every fix and heading, navigating or not, so that a trip starts with
+        # a known position and direction instead of an instant "position lost".
+        guide_out = self.guide.on_fix(fix)
         if self._pending is not None and fix.valid:
             pending, self._pending = self._pending, None
             out.extend(self._start_trip(fix.t, pending.destination))
         elif self.state == "navigating":
-            out.extend(self._handle_guide(self.guide.on_fix(fix), fix.t))
+            out.extend(self._handle_guide(guide_out, fix.t))
         return out
 
     def _on_heading(self, h: Heading) -> list[Record]:
@@ -189,9 +192,12 @@ class Navigator:
             out.append(Status(h.t, "imu", "ok", "heading again"))
         if h.calib is not None and h.calib != self._imu_calib:
             self._imu_calib = h.calib
-            out.append(Status(h.t, "imu_calib", "ok" if min(h.calib) >= 2 else "degraded", str(list(h.calib))))
+            out.append(
+                Status(h.t, "imu_calib", "ok" if min(h.calib) >= 2 else "degraded", str(list(h.calib)))
+            )
+        guide_out = self.guide.on_heading(h.t, self.bearing_deg)
         if self.state == "navigating":
-            out.extend(self._handle_guide(self.guide.on_heading(h.t, self.bearing_deg), h.t))
+            out.extend(self._handle_guide(guide_out, h.t))
         return out
 
     def _on_button(self, ev: ButtonEvent) -> list[Record]:
@@ -204,11 +210,7 @@ class Navigator:
             if anchor not in self._missing_anchors and t - last > ANCHOR_MISSING_S:
                 self._missing_anchors.add(anchor)
                 out.append(Status(t, f"anchor:{anchor}", "lost", f"no range for {t - last:.1f} s"))
-        if (
-            self.last_heading is not None
-            and not self._imu_lost
-            and t - self.last_heading.t > HEADING_STALE_S
-        ):
+        if self.last_heading is not None and not self._imu_lost and t - self.last_heading.t > HEADING_STALE_S:
             self._imu_lost = True
             out.append(Status(t, "imu", "lost", f"no heading for {t - self.last_heading.t:.1f} s"))
         if self.state == "navigating":

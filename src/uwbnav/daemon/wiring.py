@@ -1,0 +1,448 @@
+"""Turn a validated :class:`~uwbnav.daemon.config.Config` into running parts.
+
+Backends are chosen by name from registry dicts (python-can's ``BACKENDS``, gpiozero's pin
+factories): ``UWB_BACKENDS``, ``IMU_BACKENDS``, ``BUTTON_BACKENDS`` and ``SPEECH_BACKENDS`` map a
+config name to a factory ``(cfg, clock) -> source`` (``(cfg) -> speaker``) that imports its
+driver lazily, so a PC without smbus2/spidev/gpiozero pins still builds the simulated and replay
+configs. A backend value of the form ``"package.module:factory"`` loads a third-party (or test)
+factory with the same signature.
+
+This is the only place that reads the config for the pure layers: they get plain parameters.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import importlib
+import logging
+import time
+from collections.abc import AsyncIterator, Callable
+from pathlib import Path
+from typing import Any
+
+from uwbnav import __version__
+from uwbnav.daemon.app import App, AppClock, SourceSpec
+from uwbnav.daemon.config import Config
+from uwbnav.drivers.base import Clock, RecordSource
+from uwbnav.errors import ConfigError
+from uwbnav.records import Record
+
+log = logging.getLogger(__name__)
+
+SourceFactory = Callable[[Config, Clock], RecordSource]
+
+
+# ---------------------------------------------------------------------------- the core
+
+
+def build_catalog(cfg: Config) -> Any:
+    """The message catalog, with ``daemon.lang`` checked against its languages."""
+    from uwbnav.guidance import Catalog
+
+    catalog = Catalog.load()
+    if cfg.daemon.lang not in catalog.languages:
+        raise ConfigError(
+            f"{cfg.path}: daemon.lang = {cfg.daemon.lang!r}: no such language in the phrase catalog "
+            f"(available: {', '.join(catalog.languages)})"
+        )
+    return catalog
+
+
+def build_anchors(cfg: Config, navmap: Any) -> list[Any]:
+    """``map.anchors`` if set, else the anchors the map file carries."""
+    from uwbnav.positioning import anchors_from_dicts, load_anchors
+
+    if cfg.map.anchors is not None:
+        return load_anchors(cfg.map.anchors)
+    if not navmap.anchors:
+        raise ConfigError(
+            f"{cfg.path}: map.anchors: the map {cfg.map.path} has no anchors; give an anchors.json here"
+        )
+    return anchors_from_dicts(list(navmap.anchors), str(cfg.map.path))
+
+
+def build_navigator(cfg: Config, *, navmap: Any = None, catalog: Any = None) -> Any:
+    """The :class:`~uwbnav.daemon.navigator.Navigator` for ``cfg`` (map, anchors, tunables, language)."""
+    from uwbnav.daemon.navigator import Navigator
+    from uwbnav.guidance import Guide, Selector
+    from uwbnav.planning import RoutePlanner, load_map
+    from uwbnav.positioning import Positioner, load_calibration
+
+    navmap = navmap if navmap is not None else load_map(cfg.map.path)
+    catalog = catalog if catalog is not None else build_catalog(cfg)
+    lang = cfg.daemon.lang
+    anchors = build_anchors(cfg, navmap)
+    calibration = load_calibration(cfg.uwb.calibration) if cfg.uwb.calibration is not None else None
+    kw: dict[str, Any] = {}
+    if "positioning" in cfg.params:
+        kw["params"] = cfg.params["positioning"]
+    positioner = Positioner(
+        anchors,
+        method=cfg.uwb.method,
+        tag_height_m=cfg.uwb.tag_height_m or None,
+        calibration=calibration,
+        **kw,
+    )
+    pkw = {"params": cfg.params["planning"]} if "planning" in cfg.params else {}
+    planner = RoutePlanner(navmap, **pkw)
+    from uwbnav.guidance import GuidanceParams
+
+    guide = Guide(cfg.params.get("guidance", GuidanceParams()), catalog, lang)
+    selector = Selector(navmap.destinations, catalog, lang)
+    return Navigator(
+        navmap,
+        positioner,
+        planner,
+        guide,
+        selector,
+        catalog=catalog,
+        lang=lang,
+        heading_offset_deg=cfg.imu.heading_offset_deg,
+        tick_s=1.0 / cfg.daemon.tick_hz,
+    )
+
+
+# ---------------------------------------------------------------------------- sources
+
+
+class LoopingSource(RecordSource):
+    """Plays a finite source again and again (``replay_loop = true``): soak tests and demos."""
+
+    def __init__(self, make: Callable[[], RecordSource], *, clock: Clock = time.monotonic) -> None:
+        super().__init__(clock=clock)
+        self._make = make
+        self._current: RecordSource | None = None
+        self._closed = False
+        self.backend = "replay"
+
+    async def records(self) -> AsyncIterator[Record]:  # type: ignore[override]
+        while not self._closed:
+            self._current = self._make()
+            self.health = self._current.health
+            n = 0
+            async for rec in self._current:
+                n += 1
+                yield rec
+            if n == 0:  # an empty log must not spin
+                raise ConfigError(f"replay log {getattr(self._current, 'path', '?')} has no usable records")
+
+    async def close(self) -> None:
+        self._closed = True
+        if self._current is not None:
+            await self._current.close()
+        await super().close()
+
+
+def _replay(section: str, kind: str) -> SourceFactory:
+    def make(cfg: Config, clock: Clock) -> RecordSource:
+        from uwbnav.drivers.replay import LogReplaySource
+
+        sec = cfg.sections[section]
+        path = sec["replay_path"]
+        if not Path(path).is_file():
+            raise ConfigError(f"{cfg.path}: {section}.replay_path = {str(path)!r}: no such file")
+
+        def one() -> RecordSource:
+            return LogReplaySource(path, speed=sec["replay_speed"], kinds={kind}, clock=clock)
+
+        if sec.get("replay_loop"):
+            return LoopingSource(one, clock=clock)
+        return one()
+
+    return make
+
+
+def _uart(fmt: str) -> SourceFactory:
+    def make(cfg: Config, clock: Clock) -> RecordSource:
+        from uwbnav.drivers.uart import UartRangeSource
+
+        u = cfg.uwb
+        return UartRangeSource(
+            u.port, fmt=fmt, baudrate=u.baud, anchor_map=dict(u.anchor_ids) or None, clock=clock
+        )
+
+    return make
+
+
+def _spi(cfg: Config, clock: Clock) -> RecordSource:
+    from uwbnav.drivers.spi import SpiRangeSource
+
+    return SpiRangeSource(cfg.uwb.spi_bus, cfg.uwb.spi_device, clock=clock)
+
+
+def _bno055(cfg: Config, clock: Clock) -> RecordSource:
+    from uwbnav.drivers.bno055 import Bno055Source
+
+    i = cfg.imu
+    state_dir = i.calibration_file.parent if i.calibration_file is not None else cfg.state_dir
+    return Bno055Source(
+        i.i2c_bus, i.address, state_dir=state_dir, mode=i.mode, rate_hz=i.rate_hz, clock=clock
+    )
+
+
+def _gpio_buttons(cfg: Config, clock: Clock) -> RecordSource:
+    from uwbnav.drivers.buttons import GpioButtonPanel
+
+    b = cfg.buttons
+    return GpioButtonPanel(
+        {"select": b.select_pin, "start": b.start_pin, "cancel": b.cancel_pin},
+        bounce_s=b.bounce_time_s,
+        hold_s=b.hold_time_s,
+        clock=clock,
+    )
+
+
+def _sim(kind: str) -> SourceFactory:
+    def make(cfg: Config, clock: Clock) -> RecordSource:
+        from uwbnav.sim import daemon_sources
+
+        return daemon_sources.source(kind, cfg, clock)
+
+    return make
+
+
+UWB_BACKENDS: dict[str, SourceFactory] = {
+    "uart": _uart("arduino"),
+    "dwm1001-shell": _uart("dwm1001-shell"),
+    "dwm1001-tlv": _uart("dwm1001-tlv"),
+    "spi": _spi,
+    "replay": _replay("uwb", "range"),
+    "sim": _sim("uwb"),
+}
+IMU_BACKENDS: dict[str, SourceFactory] = {
+    "bno055": _bno055,
+    "replay": _replay("imu", "heading"),
+    "sim": _sim("imu"),
+}
+BUTTON_BACKENDS: dict[str, SourceFactory | None] = {
+    "gpio": _gpio_buttons,
+    "replay": _replay("buttons", "button"),
+    "sim": _sim("buttons"),
+    "none": None,
+}
+REGISTRIES: dict[str, dict[str, Any]] = {"uwb": UWB_BACKENDS, "imu": IMU_BACKENDS, "buttons": BUTTON_BACKENDS}
+
+
+def resolve_plugin(cfg: Config, section: str, value: str) -> Callable[..., Any]:
+    """Import ``"package.module:factory"`` named by ``section.backend``."""
+    modname, _, attr = value.partition(":")
+    try:
+        mod = importlib.import_module(modname)
+        return getattr(mod, attr)
+    except (ImportError, AttributeError) as e:
+        raise ConfigError(f"{cfg.path}: {section}.backend = {value!r}: cannot load it ({e})") from e
+
+
+def _factory(cfg: Config, section: str) -> SourceFactory | None:
+    name = cfg.sections[section]["backend"]
+    if ":" in name:
+        return resolve_plugin(cfg, section, name)
+    return REGISTRIES[section][name]
+
+
+def source_specs(cfg: Config, clock: Clock) -> list[SourceSpec]:
+    """How the App runs each configured source (factories, so a restart gets a fresh one)."""
+    specs = []
+    for section in ("uwb", "imu", "buttons"):
+        factory = _factory(cfg, section)
+        if factory is None:
+            continue
+        sec = cfg.sections[section]
+        backend = sec["backend"]
+        replayed = backend == "replay"
+        stale = sec.get("stale_after_s") if section != "buttons" else None
+        specs.append(
+            SourceSpec(
+                name=section,
+                make=(lambda f=factory: f(cfg, clock)),
+                stale_after_s=stale,
+                restamp=replayed,  # logs keep their own clock; the App re-times them
+                finite=replayed and not sec.get("replay_loop", False),
+                backend=backend,
+            )
+        )
+    return specs
+
+
+def build_sources(cfg: Config, clock: Clock = time.monotonic) -> list[RecordSource]:
+    """One fresh source per configured device (``check`` and tools; the App uses :func:`source_specs`)."""
+    return [spec.make() for spec in source_specs(cfg, clock)]
+
+
+# ---------------------------------------------------------------------------- speech
+
+
+def _aplay(cfg: Config) -> Any:
+    from uwbnav.drivers.speech.aplay import AplaySpeaker
+
+    s = cfg.speech
+    voices = {"en": "en", "vi": "vi"}
+    if s.voice:
+        voices[cfg.daemon.lang] = s.voice
+    return AplaySpeaker(
+        cache_dir=cfg.cache_dir,
+        voices=voices,
+        device=s.device or None,
+        rate_wpm=s.rate_wpm,
+        pre_tone=s.chime,
+    )
+
+
+def _console(cfg: Config) -> Any:
+    from uwbnav.drivers.speech.console import ConsoleSpeaker
+
+    return ConsoleSpeaker(pre_tone=False)
+
+
+def _recording(cfg: Config) -> Any:
+    from uwbnav.drivers.speech.recording import RecordingSpeaker
+
+    return RecordingSpeaker(pre_tone=cfg.speech.chime)
+
+
+SPEECH_BACKENDS: dict[str, Callable[[Config], Any]] = {
+    "aplay": _aplay,
+    "console": _console,
+    "recording": _recording,
+}
+
+
+def build_speaker(cfg: Config, catalog: Any = None) -> Any:
+    """The configured speech sink, with the catalog's fixed phrases registered for pre-rendering."""
+    name = cfg.speech.backend
+    factory = resolve_plugin(cfg, "speech", name) if ":" in name else SPEECH_BACKENDS[name]
+    speaker = factory(cfg)
+    if catalog is not None and hasattr(speaker, "prerender"):
+        speaker.prerender(catalog.fixed_phrases(cfg.daemon.lang), cfg.daemon.lang)
+    return speaker
+
+
+# ---------------------------------------------------------------------------- the App
+
+
+def session_header(cfg: Config) -> dict[str, Any]:
+    """What the first line of each session-log part says about this run."""
+    return {
+        "version": __version__,
+        "config": str(cfg.path),
+        "config_sha256": cfg.raw_sha256,
+        "map": str(cfg.map.path),
+        "lang": cfg.daemon.lang,
+        "tick_hz": cfg.daemon.tick_hz,
+        "backends": {s: cfg.sections[s]["backend"] for s in ("uwb", "imu", "buttons", "speech")},
+    }
+
+
+def uses_sim(cfg: Config) -> bool:
+    """True when any source runs on the simulator."""
+    return any(cfg.sections[s]["backend"] == "sim" for s in ("uwb", "imu", "buttons"))
+
+
+def build_app(cfg: Config, *, clock: AppClock | None = None, notifier: Any = None) -> App:
+    """Everything ``uwbnav run`` needs, built and validated before anything starts."""
+    from uwbnav.daemon.mapwatch import MapWatcher
+    from uwbnav.logs.recorder import SessionRecorder
+    from uwbnav.planning import load_map
+
+    app_clock: Callable[[], float] = clock or AppClock()
+    navmap = load_map(cfg.map.path)
+    catalog = build_catalog(cfg)
+    nav = build_navigator(cfg, navmap=navmap, catalog=catalog)
+    port: Any = SpeakerPort(build_speaker(cfg, catalog), cfg.daemon.lang)
+    if uses_sim(cfg):
+        from uwbnav.sim import daemon_sources
+
+        # The simulated person must hear what is said; at speed != 1 the whole App runs on
+        # simulated time so guidance timers match the walker.
+        port = daemon_sources.tap_speaker(cfg, port, app_clock)
+        if cfg.sim.speed != 1.0:
+            app_clock = daemon_sources.session(cfg).clock
+    specs = source_specs(cfg, app_clock)
+    watcher = (
+        MapWatcher(cfg.map.path, load_map, navmap=navmap, interval_s=cfg.map.watch_interval_s)
+        if cfg.map.watch
+        else None
+    )
+    hub = server = None
+    if cfg.status_page.enabled:
+        hub, server = _status_page(cfg, navmap)
+    recorder = SessionRecorder(
+        cfg.log_dir,
+        max_file_bytes=int(cfg.log.max_file_mb * 1e6),
+        max_total_bytes=int(cfg.log.max_total_mb * 1e6),
+        fsync_interval_s=cfg.log.fsync_interval_s,
+        started=dt.datetime.now(dt.UTC),
+        header=session_header(cfg),
+    )
+    app = App(
+        nav,
+        specs,
+        port,
+        recorder,
+        catalog=catalog,
+        lang=cfg.daemon.lang,
+        notifier=notifier,
+        clock=app_clock,
+        tick_hz=cfg.daemon.tick_hz,
+        ready_tone=cfg.daemon.ready_tone,
+        map_watcher=watcher,
+        hub=hub,
+        status_server=server,
+        stop_timeout_s=cfg.daemon.stop_timeout_s,
+    )
+    return app
+
+
+def _status_page(cfg: Config, navmap: Any) -> tuple[Any, Any]:
+    from uwbnav.web import StatusHub, StatusServer, navmap_payload
+
+    sp = cfg.status_page
+    hub = StatusHub()
+    server = StatusServer(
+        hub,
+        navmap_payload(navmap, heading_offset_deg=cfg.imu.heading_offset_deg),
+        host=sp.host,
+        port=sp.port,
+        token=sp.token or None,
+        allow_remote=sp.allow_remote,
+    )
+    return hub, server
+
+
+class SpeakerPort:
+    """Adapts a :class:`uwbnav.drivers.speech.Speaker` to what the App calls: ``say(Say)``.
+
+    ``tone`` waits (briefly) until the tone has played, so ``READY=1`` follows the ready beep.
+    """
+
+    #: the ready tone is ~0.2 s; never hold start-up longer than this for it
+    TONE_WAIT_S = 2.0
+
+    def __init__(self, speaker: Any, lang: str) -> None:
+        self.speaker = speaker
+        self.lang = lang
+
+    async def start(self) -> None:
+        await self.speaker.start()
+
+    def say(self, say: Any) -> None:
+        self.speaker.say(say, self.lang)
+
+    async def tone(self, name: str) -> None:
+        import asyncio
+
+        self.speaker.tone(name)
+        deadline = time.monotonic() + self.TONE_WAIT_S
+        await asyncio.sleep(0)
+        while time.monotonic() < deadline and (self.speaker.playing is not None or self.speaker.pending):
+            await asyncio.sleep(0.02)
+
+    async def stop(self) -> None:
+        await self.speaker.stop()
+
+    async def close(self) -> None:
+        await self.speaker.close()
+
+    @property
+    def health(self) -> Any:
+        return self.speaker.health

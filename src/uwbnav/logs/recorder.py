@@ -1,0 +1,269 @@
+"""The session recorder: the daemon's black box, one JSON line per record (CONTRACTS.md).
+
+Every input record (range, heading, button) and every output record (fix, plan, say, status),
+plus the daemon's own control lines (``session``, ``tick``, ``source``, ``map``, ...; see
+docs/daemon.md) go to ``<log_dir>/session-<UTC start time>-<part>.jsonl`` in the order the daemon
+handled them, which is what lets ``uwbnav replay`` reproduce a run exactly.
+
+Durability: the file is line-buffered (each line reaches the kernel when written) and
+:meth:`SessionRecorder.sync` fsyncs it; the daemon calls it at least once a second, so a crash
+loses nothing and a power cut at most the last second. A part that grows past ``max_file_bytes``
+is closed and the next one opened; after each rotation the oldest session files in the
+directory are deleted until the directory holds at most ``max_total_bytes``. A write error (full
+or removed SD card) is logged once and the recorder keeps going without a log: guidance matters
+more than the black box.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime as dt
+import json
+import logging
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+from uwbnav.records import Record
+
+log = logging.getLogger(__name__)
+
+#: ~1 h of a busy helmet session (ranges, headings, fixes, ticks: ~5 kB/s).
+MAX_FILE_BYTES = 20_000_000
+#: About a day of walking; a 16 GB card never fills up with logs.
+MAX_TOTAL_BYTES = 500_000_000
+#: The requirement: a power cut loses at most the last second.
+FSYNC_INTERVAL_S = 1.0
+
+PREFIX = "session-"
+SUFFIX = ".jsonl"
+
+
+def session_stem(started: dt.datetime) -> str:
+    """``session-20250101T120000Z``: the start time in UTC, sortable as text."""
+    return PREFIX + started.astimezone(dt.UTC).strftime("%Y%m%dT%H%M%SZ")
+
+
+def dumps(obj: dict[str, Any]) -> str:
+    """One compact JSON line (UTF-8 text kept as is, so Vietnamese prompts stay readable)."""
+    return json.dumps(obj, separators=(",", ":"), ensure_ascii=False)
+
+
+class SessionRecorder:
+    """Writes one daemon run's session log, rotating and capping disk use.
+
+    ``header`` goes into the first line of every part (``{"type": "session", ...}``), so each
+    part says which config and map produced it.
+    """
+
+    def __init__(
+        self,
+        log_dir: str | Path,
+        *,
+        max_file_bytes: int = MAX_FILE_BYTES,
+        max_total_bytes: int = MAX_TOTAL_BYTES,
+        fsync_interval_s: float = FSYNC_INTERVAL_S,
+        started: dt.datetime | None = None,
+        header: dict[str, Any] | None = None,
+    ) -> None:
+        self.log_dir = Path(log_dir)
+        self.max_file_bytes = int(max_file_bytes)
+        self.max_total_bytes = int(max_total_bytes)
+        self.fsync_interval_s = float(fsync_interval_s)
+        self.started = started or dt.datetime.now(dt.UTC)
+        self.header = dict(header or {})
+        self.paths: list[Path] = []
+        self.lines = 0
+        self.dropped = 0
+        self.deleted: list[Path] = []
+        self._fh: Any = None
+        self._size = 0
+        self._dirty = False
+        self._last_sync = time.monotonic()
+        self._last_t = 0.0
+        self._failed = False
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self._stem = self._unique_stem(session_stem(self.started))
+        self._open_part()
+        self.enforce_cap()
+
+    @property
+    def path(self) -> Path:
+        """The part being written now."""
+        return self.paths[-1]
+
+    def _unique_stem(self, stem: str) -> str:
+        n, out = 1, stem
+        while any(self.log_dir.glob(out + "-*" + SUFFIX)):  # two starts within one second
+            n += 1
+            out = f"{stem}_{n}"
+        return out
+
+    def _open_part(self) -> None:
+        p = self.log_dir / f"{self._stem}-{len(self.paths):03d}{SUFFIX}"
+        self._fh = p.open("x", encoding="utf-8", buffering=1)  # line-buffered text
+        self.paths.append(p)
+        self._size = 0
+        _fsync_dir(self.log_dir)  # the new name itself must survive a power cut
+        head = {
+            "t": self._last_t,
+            "type": "session",
+            "part": len(self.paths) - 1,
+            "started_utc": self.started.astimezone(dt.UTC).isoformat(),
+            **self.header,
+        }
+        self._write_text(dumps(head))
+
+    def write(self, rec: Record) -> None:
+        """Append one record."""
+        self.write_line(rec.to_dict())
+
+    def write_line(self, obj: dict[str, Any]) -> None:
+        """Append one JSON object (a record's dict or a control line with ``t`` and ``type``)."""
+        t = obj.get("t")
+        if isinstance(t, int | float):
+            self._last_t = float(t)
+        self._write_text(dumps(obj))
+        if self._size >= self.max_file_bytes:
+            self.rotate()
+
+    def _write_text(self, line: str) -> None:
+        if self._fh is None:
+            self.dropped += 1
+            return
+        data = line + "\n"
+        try:
+            self._fh.write(data)
+        except OSError as e:
+            self._fail(e)
+            return
+        self._size += len(data.encode("utf-8"))
+        self.lines += 1
+        self._dirty = True
+
+    def _fail(self, e: OSError) -> None:
+        if not self._failed:
+            log.error("session log %s: write failed (%s); continuing without a log", self.path, e)
+        self._failed = True
+        self.dropped += 1
+        with contextlib.suppress(OSError):
+            self._fh.close()
+        self._fh = None
+
+    def rotate(self) -> None:
+        """Close this part and start the next one, then enforce the disk cap."""
+        self.sync()
+        if self._fh is not None:
+            self._fh.close()
+        try:
+            self._open_part()
+        except OSError as e:
+            self._fh = None
+            self._fail(e)
+            return
+        self.enforce_cap()
+
+    def sync(self) -> None:
+        """Flush and fsync the current part (a blocking syscall: ~ms on an SD card)."""
+        self._last_sync = time.monotonic()
+        if self._fh is None or not self._dirty:
+            return
+        try:
+            self._fh.flush()
+            os.fsync(self._fh.fileno())
+        except OSError as e:
+            self._fail(e)
+            return
+        self._dirty = False
+
+    def begin_sync(self) -> int | None:
+        """Flush to the kernel and return a duplicate fd to fsync off the event loop, or None.
+
+        The daemon fsyncs in a worker thread (an SD card can take tens of ms) while it keeps
+        writing; the duplicate stays valid even if the part is rotated meanwhile. Pass it to
+        :meth:`finish_sync`, which closes it.
+        """
+        self._last_sync = time.monotonic()
+        if self._fh is None or not self._dirty:
+            return None
+        try:
+            self._fh.flush()
+            fd = os.dup(self._fh.fileno())
+        except OSError as e:
+            self._fail(e)
+            return None
+        self._dirty = False
+        return fd
+
+    @staticmethod
+    def finish_sync(fd: int) -> None:
+        """fsync and close a descriptor from :meth:`begin_sync` (safe in any thread)."""
+        try:
+            os.fsync(fd)
+        except OSError as e:
+            log.warning("session log fsync failed: %s", e)
+        finally:
+            os.close(fd)
+
+    def sync_if_due(self) -> bool:
+        """Fsync when the last one is ``fsync_interval_s`` old; True if it synced."""
+        if time.monotonic() - self._last_sync >= self.fsync_interval_s:
+            self.sync()
+            return True
+        return False
+
+    def enforce_cap(self) -> None:
+        """Delete the oldest session files until the directory holds at most ``max_total_bytes``."""
+        files = []
+        for p in self.log_dir.glob(PREFIX + "*" + SUFFIX):
+            try:
+                st = p.stat()
+            except OSError:
+                continue
+            files.append((p.name, st.st_size, p))  # names sort by start time, then part
+        total = sum(size for _n, size, _p in files)
+        current = set(self.paths[-1:])
+        for _name, size, p in sorted(files):
+            if total <= self.max_total_bytes:
+                break
+            if p in current:
+                continue
+            try:
+                p.unlink()
+            except OSError as e:
+                log.warning("cannot delete old session log %s: %s", p, e)
+                continue
+            total -= size
+            self.deleted.append(p)
+            log.info("deleted old session log %s (disk cap %d bytes)", p, self.max_total_bytes)
+
+    def close(self) -> None:
+        """Fsync and close; idempotent."""
+        if self._fh is None:
+            return
+        self.sync()
+        try:
+            self._fh.close()
+        except OSError as e:
+            log.warning("closing session log %s: %s", self.path, e)
+        self._fh = None
+
+    def __enter__(self) -> SessionRecorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _fsync_dir(path: Path) -> None:
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)

@@ -1,0 +1,54 @@
+"""Clearance around obstacles: the body-radius inflation and the wall-distance cost.
+
+A cell is *inflated* (closed to the walker's centre) when its centre is closer than the body
+radius to the edge of an obstacle cell; the map edge counts as an obstacle. Free cells near
+obstacles get a cost multiplier ``1 + wall_cost * exp(-decay * (clearance - body_radius))``,
+like Nav2's inflation layer, so the planner prefers the middle of a passage where there is room.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from uwbnav.planning.params import PlanningParams
+
+#: Multipliers are rounded to this step: few distinct values (shared floats in the planner) and
+#: exact comparisons when a map update is diffed.
+COST_STEP = 1.0 / 64.0
+
+
+def clearance_m(blocked: np.ndarray, resolution_m: float) -> np.ndarray:
+    """Distance (m) from each cell centre to the nearest obstacle cell edge or the map edge.
+
+    0 inside obstacles. Computed as centre-to-centre Euclidean distance minus half a cell.
+    """
+    padded = np.ones((blocked.shape[0] + 2, blocked.shape[1] + 2), dtype=bool)
+    padded[1:-1, 1:-1] = blocked
+    edt = ndimage.distance_transform_edt(~padded)[1:-1, 1:-1]
+    return np.where(blocked, 0.0, edt * resolution_m - 0.5 * resolution_m)
+
+
+def inflate(blocked: np.ndarray, resolution_m: float, body_radius_m: float) -> np.ndarray:
+    """Obstacles plus every cell whose centre is closer than ``body_radius_m`` to one."""
+    clear = clearance_m(blocked, resolution_m)
+    return np.asarray(blocked, dtype=bool) | (clear < body_radius_m - 1e-9)
+
+
+def cost_multipliers(clear_m: np.ndarray, params: PlanningParams) -> np.ndarray:
+    """Step-cost multipliers (≥ 1) from clearance; 1 beyond the wall-cost range."""
+    excess = np.maximum(clear_m - params.body_radius_m, 0.0)
+    extra = params.wall_cost * np.exp(-params.wall_cost_decay_per_m * excess)
+    extra[excess > params.wall_cost_range_m] = 0.0
+    return 1.0 + np.round(extra / COST_STEP) * COST_STEP
+
+
+def walker_grid(
+    blocked: np.ndarray, resolution_m: float, params: PlanningParams
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(inflated, multipliers)`` for a raw obstacle grid: what :class:`RoutePlanner` searches."""
+    clear = clearance_m(blocked, resolution_m)
+    inflated = np.asarray(blocked, dtype=bool) | (clear < params.body_radius_m - 1e-9)
+    mult = cost_multipliers(clear, params)
+    mult[inflated] = 1.0
+    return inflated, mult

@@ -1,0 +1,344 @@
+"""Map files: ROS map_server YAML + PGM/PNG, the plain-text grid, and the ``.nav.yaml`` sidecar.
+
+Formats are documented in maps/README.md. Every problem raises :class:`~uwbnav.errors.MapError`
+naming the file and the field, so an admin can fix the file without reading code.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from uwbnav.errors import MapError
+from uwbnav.planning.navmap import Destination, NavMap
+
+SIDECAR_SUFFIX = ".nav.yaml"
+
+
+def sidecar_path(map_path: Path) -> Path:
+    """Where the sidecar of a map lives: ``lab.yaml`` → ``lab.nav.yaml``, ``room.txt`` → ``room.nav.yaml``."""
+    return map_path.with_name(map_path.name.split(".")[0] + SIDECAR_SUFFIX)
+
+
+def load_map(path: str | Path) -> NavMap:
+    """Load a map: ROS YAML (+ PGM/PNG), a ``.txt`` grid, or a ``layout.yaml``; with its sidecar."""
+    p = Path(path)
+    if not p.is_file():
+        raise MapError(f"{p}: map file not found")
+    if p.suffix.lower() == ".txt":
+        grid, resolution, origin = _load_text_grid(p)
+    elif p.suffix.lower() in (".yaml", ".yml"):
+        doc = _read_yaml(p)
+        if "furniture" in doc or "size_m" in doc:
+            from uwbnav.planning.layout import Layout
+
+            return Layout.from_dict(doc, source=p).to_navmap(path=p)
+        grid, resolution, origin = _load_ros(p, doc)
+    else:
+        raise MapError(f"{p}: unknown map type {p.suffix!r} (expected a ROS .yaml or a .txt grid)")
+    nav = NavMap(grid, resolution, origin, path=p, name=p.name.split(".")[0])
+    side = sidecar_path(p)
+    if side.is_file():
+        apply_sidecar(nav, _read_yaml(side), side)
+    return nav
+
+
+def _read_yaml(p: Path) -> dict[str, Any]:
+    try:
+        doc = yaml.safe_load(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as e:
+        raise MapError(f"{p}: cannot read: {e}") from e
+    except yaml.YAMLError as e:
+        raise MapError(f"{p}: not valid YAML: {str(e).splitlines()[0]}") from e
+    if not isinstance(doc, dict):
+        raise MapError(f"{p}: expected a mapping of keys at the top level")
+    return doc
+
+
+def _number(doc: dict[str, Any], key: str, where: str | Path, *, default: float | None = None) -> float:
+    if key not in doc:
+        if default is None:
+            raise MapError(f"{where}: missing field {key!r}")
+        return default
+    v = doc[key]
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        raise MapError(f"{where}: field {key!r} must be a finite number, got {v!r}")
+    return float(v)
+
+
+# -- ROS map_server ------------------------------------------------------------------------------
+
+
+def _load_ros(p: Path, doc: dict[str, Any]) -> tuple[np.ndarray, float, tuple[float, float]]:
+    image = doc.get("image")
+    if not isinstance(image, str) or not image:
+        raise MapError(f"{p}: missing field 'image' (the PGM/PNG file beside the YAML)")
+    resolution = _number(doc, "resolution", p)
+    if resolution <= 0:
+        raise MapError(f"{p}: field 'resolution' must be > 0 m per cell, got {resolution}")
+    origin = doc.get("origin")
+    if (
+        not isinstance(origin, list)
+        or len(origin) not in (2, 3)
+        or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in origin
+        )
+    ):
+        raise MapError(f"{p}: field 'origin' must be [x, y, yaw] in metres/radians, got {origin!r}")
+    if len(origin) == 3 and abs(origin[2]) > 1e-9:
+        raise MapError(f"{p}: field 'origin' has yaw {origin[2]}; rotated maps are not supported, use 0")
+    negate = doc.get("negate", 0)
+    if negate not in (0, 1, True, False):
+        raise MapError(f"{p}: field 'negate' must be 0 or 1, got {negate!r}")
+    occ = _number(doc, "occupied_thresh", p, default=0.65)
+    free = _number(doc, "free_thresh", p, default=0.196)
+    if not (0.0 <= free <= occ <= 1.0):
+        raise MapError(f"{p}: need 0 <= free_thresh ({free}) <= occupied_thresh ({occ}) <= 1")
+    mode = doc.get("mode", "trinary")
+    if mode not in ("trinary", "scale", "raw"):
+        raise MapError(f"{p}: field 'mode' must be trinary, scale or raw, got {mode!r}")
+    img_path = (p.parent / image) if not Path(image).is_absolute() else Path(image)
+    if not img_path.is_file():
+        raise MapError(f"{p}: field 'image': file {img_path} not found")
+    values, maxval = read_image(img_path)
+    if mode == "raw":
+        # Raw mode stores occupancy 0..100 directly; anything else (255) is unknown.
+        known = values <= 100
+        occupied = values > occ * 100
+        grid = occupied | ~known
+    else:
+        prob = values / maxval if negate else (maxval - values) / maxval
+        occupied = prob > occ
+        free_cells = prob < free
+        # Unknown space is an obstacle for a blind walker: nobody has checked it is clear.
+        grid = occupied | ~free_cells
+    # Image row 0 is the top of the plan (largest y); grid row 0 is the bottom.
+    return np.ascontiguousarray(grid[::-1]), resolution, (float(origin[0]), float(origin[1]))
+
+
+def read_image(path: Path) -> tuple[np.ndarray, float]:
+    """Grey values of a PGM (P2/P5, parsed here) or PNG (matplotlib) as ``(float array, maxval)``."""
+    suffix = path.suffix.lower()
+    if suffix == ".pgm":
+        return _read_pgm(path)
+    if suffix == ".png":
+        import matplotlib.image as mpimg
+
+        try:
+            img = np.asarray(mpimg.imread(str(path)), dtype=np.float64)
+        except (OSError, ValueError, SyntaxError) as e:
+            raise MapError(f"{path}: cannot read PNG: {e}") from e
+        if img.ndim == 3:
+            img = img[..., :3].mean(axis=2)
+        if img.max(initial=0.0) > 1.0:  # integer PNGs come back unscaled
+            img = img / 255.0
+        return np.round(img * 255.0), 255.0
+    raise MapError(f"{path}: unsupported image type {suffix!r} (expected .pgm or .png)")
+
+
+_PGM_TOKEN = re.compile(rb"\s*(?:#[^\n]*\n\s*)*(\S+)")
+
+
+def _read_pgm(path: Path) -> tuple[np.ndarray, float]:
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise MapError(f"{path}: cannot read: {e}") from e
+    pos = 0
+    tokens: list[bytes] = []
+    for _ in range(4):
+        m = _PGM_TOKEN.match(data, pos)
+        if not m:
+            raise MapError(f"{path}: truncated PGM header")
+        tokens.append(m.group(1))
+        pos = m.end()
+    magic = tokens[0]
+    if magic not in (b"P5", b"P2"):
+        raise MapError(f"{path}: not a PGM image (magic {magic!r}, expected P5 or P2)")
+    try:
+        width, height, maxval = (int(t) for t in tokens[1:])
+    except ValueError as e:
+        raise MapError(f"{path}: bad PGM header (width, height, maxval): {e}") from e
+    if width < 1 or height < 1 or not (1 <= maxval <= 65535):
+        raise MapError(f"{path}: bad PGM size {width}x{height} or maxval {maxval}")
+    if magic == b"P5":
+        pos += 1  # exactly one whitespace byte separates the header from the raster
+        dtype = np.dtype(">u2") if maxval > 255 else np.dtype(np.uint8)
+        need = width * height * dtype.itemsize
+        raster = data[pos : pos + need]
+        if len(raster) < need:
+            raise MapError(
+                f"{path}: PGM raster has {len(raster)} bytes, {need} expected for {width}x{height}"
+            )
+        values = np.frombuffer(raster, dtype=dtype).reshape(height, width)
+    else:
+        try:
+            nums = [int(t) for t in re.sub(rb"#[^\n]*", b"", data[pos:]).split()]
+        except ValueError as e:
+            raise MapError(f"{path}: bad number in ASCII PGM raster: {e}") from e
+        if len(nums) < width * height:
+            raise MapError(f"{path}: ASCII PGM has {len(nums)} values, {width * height} expected")
+        values = np.array(nums[: width * height]).reshape(height, width)
+    return values.astype(np.float64), float(maxval)
+
+
+def write_pgm(path: Path, blocked: np.ndarray) -> None:
+    """Write obstacles (grid row 0 = bottom) as a binary PGM: 0 = occupied, 254 = free (ROS style)."""
+    img = np.where(blocked[::-1], 0, 254).astype(np.uint8)
+    h, w = img.shape
+    path.write_bytes(b"P5\n# uwbnav map\n%d %d\n255\n" % (w, h) + img.tobytes())
+
+
+def save_map(nav: NavMap, directory: str | Path, name: str) -> Path:
+    """Write ``name.yaml`` + ``name.pgm`` + ``name.nav.yaml`` into ``directory``; returns the YAML path."""
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    write_pgm(d / f"{name}.pgm", nav.grid)
+    meta = {
+        "image": f"{name}.pgm",
+        "resolution": nav.resolution_m,
+        "origin": [nav.origin_xy[0], nav.origin_xy[1], 0.0],
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+        "mode": "trinary",
+    }
+    yaml_path = d / f"{name}.yaml"
+    yaml_path.write_text(yaml.safe_dump(meta, sort_keys=False), encoding="utf-8")
+    side: dict[str, Any] = {
+        "destinations": [
+            {"name": x.name, "x": round(x.x_m, 4), "y": round(x.y_m, 4), "spoken": dict(x.spoken)}
+            for x in nav.destinations
+        ],
+        "anchors": [dict(a) for a in nav.anchors],
+    }
+    if nav.doorway_xy is not None:
+        side["doorway"] = {"x": nav.doorway_xy[0], "y": nav.doorway_xy[1]}
+    (d / f"{name}{SIDECAR_SUFFIX}").write_text(
+        "# uwbnav map sidecar: destinations and anchors (see maps/README.md)\n"
+        + yaml.safe_dump(side, sort_keys=False, allow_unicode=True),
+        encoding="utf-8",
+    )
+    return yaml_path
+
+
+# -- text grid -----------------------------------------------------------------------------------
+
+
+def _load_text_grid(p: Path) -> tuple[np.ndarray, float, tuple[float, float]]:
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise MapError(f"{p}: cannot read: {e}") from e
+    resolution = 0.1
+    origin = (0.0, 0.0)
+    rows: list[list[bool]] = []
+    for lineno, raw in enumerate(text.splitlines(), 1):
+        line = raw.rstrip()
+        if line.startswith(";"):
+            key, _, value = line[1:].partition(":")
+            key = key.strip()
+            try:
+                if key == "resolution":
+                    resolution = float(value)
+                elif key == "origin":
+                    ox, oy = (float(v) for v in value.replace(",", " ").split())
+                    origin = (ox, oy)
+                else:
+                    raise MapError(f"{p}:{lineno}: unknown header field {key!r} (resolution, origin)")
+            except ValueError as e:
+                if isinstance(e, MapError):
+                    raise
+                raise MapError(f"{p}:{lineno}: bad value for header field {key!r}: {value.strip()!r}") from e
+            continue
+        if not line:
+            continue
+        bad = next((i for i, ch in enumerate(line) if ch not in "#.?"), None)
+        if bad is not None:
+            raise MapError(
+                f"{p}:{lineno}: column {bad + 1}: unexpected {line[bad]!r} "
+                "(use '#' obstacle, '.' free, '?' unknown)"
+            )
+        if rows and len(line) != len(rows[0]):
+            raise MapError(f"{p}:{lineno}: row has {len(line)} cells, the first row has {len(rows[0])}")
+        rows.append([ch != "." for ch in line])
+    if not rows:
+        raise MapError(f"{p}: the text grid has no rows")
+    if not (math.isfinite(resolution) and resolution > 0):
+        raise MapError(f"{p}: header field 'resolution' must be > 0, got {resolution}")
+    # First text line is the top of the plan.
+    return np.array(rows[::-1], dtype=bool), resolution, origin
+
+
+# -- sidecar -------------------------------------------------------------------------------------
+
+
+def apply_sidecar(nav: NavMap, doc: dict[str, Any], where: Path) -> None:
+    """Fill ``nav.destinations``, ``nav.anchors`` and ``nav.doorway_xy`` from a sidecar mapping."""
+    unknown = set(doc) - {"destinations", "anchors", "doorway"}
+    if unknown:
+        raise MapError(
+            f"{where}: unknown field(s) {', '.join(sorted(unknown))} (destinations, anchors, doorway)"
+        )
+    nav.destinations = parse_destinations(doc.get("destinations", []), where, nav)
+    nav.anchors = parse_anchors(doc.get("anchors", []), where)
+    if doc.get("doorway") is not None:
+        door = doc["doorway"]
+        if not isinstance(door, dict):
+            raise MapError(f"{where}: field 'doorway' must be a mapping with x and y")
+        nav.doorway_xy = (_number(door, "x", where), _number(door, "y", where))
+
+
+def parse_destinations(items: Any, where: Path, nav: NavMap | None = None) -> list[Destination]:
+    """Validate ``[{name, x, y, spoken: {en, vi, ...}}, ...]``."""
+    if not isinstance(items, list):
+        raise MapError(f"{where}: field 'destinations' must be a list")
+    out: list[Destination] = []
+    seen: set[str] = set()
+    for i, item in enumerate(items):
+        at = f"destinations[{i}]"
+        if not isinstance(item, dict):
+            raise MapError(f"{where}: {at} must be a mapping with name, x, y, spoken")
+        name = item.get("name")
+        if not isinstance(name, str) or not name.strip():
+            raise MapError(f"{where}: {at}.name must be a non-empty string, got {name!r}")
+        if name.lower() in seen:
+            raise MapError(f"{where}: {at}.name {name!r} is used twice")
+        seen.add(name.lower())
+        x = _number(item, "x", f"{where}: {at}")
+        y = _number(item, "y", f"{where}: {at}")
+        spoken = item.get("spoken", {"en": name})
+        if not isinstance(spoken, dict) or not all(
+            isinstance(k, str) and isinstance(v, str) and v.strip() for k, v in spoken.items()
+        ):
+            raise MapError(f"{where}: {at}.spoken must map language codes to non-empty names, got {spoken!r}")
+        if nav is not None and not nav.in_bounds(nav.world_to_cell(x, y)):
+            raise MapError(f"{where}: {at} ({name!r}) at ({x}, {y}) lies outside the map")
+        out.append(Destination(name.strip(), x, y, dict(spoken)))
+    return out
+
+
+def parse_anchors(items: Any, where: Path) -> list[dict[str, Any]]:
+    """Validate ``[{id, x, y, z}, ...]`` (the anchors.json form); extra keys are kept."""
+    if not isinstance(items, list):
+        raise MapError(f"{where}: field 'anchors' must be a list of {{id, x, y, z}}")
+    out: list[dict[str, Any]] = []
+    seen: set[str] = set()
+    for i, item in enumerate(items):
+        if not isinstance(item, dict) or not isinstance(item.get("id"), str | int):
+            raise MapError(f"{where}: anchors[{i}] must be a mapping with id, x, y, z")
+        aid = str(item["id"])
+        if aid in seen:
+            raise MapError(f"{where}: anchors[{i}]: duplicate id {aid!r}")
+        seen.add(aid)
+        a = dict(item)
+        a["id"] = aid
+        for k in ("x", "y", "z"):
+            a[k] = _number(item, k, f"{where}: anchors[{i}]")
+        out.append(a)
+    return out

@@ -1,0 +1,480 @@
+"""One simulated trip: the world and the real daemon core stepped in lockstep on a simulated clock.
+
+The :class:`~uwbnav.daemon.navigator.Navigator` is built by the daemon's own wiring from a
+config (``examples/sim.toml`` when present, else the same keys built here), so what runs is the
+daemon's positioning, planning and guidance code. Each control step (:data:`STEP_S`):
+
+1. the world advances (walker moves, sensors sample) and its records are fed to the navigator
+   in time order, exactly as the drivers would deliver them;
+2. the navigator's clock ticks;
+3. every ``Say`` it returns reaches the walker's ears (and the trial's log, with the true and
+   estimated positions at that instant).
+
+A trip starts after the user has stood still for :data:`SETTLE_S` (the filter converges, as on
+the helmet after the ready beep), with the start button (``navigate_to``). It ends when the walker
+is told "arrived", when the body touches an obstacle, or at the timeout.
+
+Success (the issue's definition): "arrived" said, the true position then within the arrival
+radius (plus :data:`ARRIVAL_SLACK_M` for the tag's own error), before the timeout, no collision.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import random
+import shutil
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from uwbnav.records import Fix, Route, Say, Status
+from uwbnav.sim.collision import Occupancy
+from uwbnav.sim.radio import sim_anchors
+from uwbnav.sim.walker import Walker
+from uwbnav.sim.world import SimWorld, WorldParams, make_rngs
+
+#: Control step: the navigator is fed and ticked this often (its own grid is 0.1 s).
+STEP_S = 0.05
+#: Standing still before pressing start: 2 s gives the filter ~16 ranges.
+SETTLE_S = 2.0
+#: The true position may be this far outside the arrival radius when "arrived" is said: that is
+#: the tag's positioning error, not a guidance failure.
+ARRIVAL_SLACK_M = 0.3
+#: Timeout: a fixed allowance plus seconds per metre of the optimal path (0.4 m/s walker, turns).
+TIMEOUT_BASE_S = 45.0
+TIMEOUT_PER_M_S = 6.0
+#: Starts are drawn with at least this much room around the body (a person stands somewhere sane).
+START_CLEARANCE_M = 0.25
+#: Destinations closer than this to the start are not a trip.
+MIN_TRIP_M = 2.0
+
+
+@dataclass(frozen=True, slots=True)
+class Spoken:
+    """An instruction as the user heard it, with where they really were and where the daemon thought."""
+
+    t: float
+    command: str
+    text: str
+    true_xy: tuple[float, float]
+    est_xy: tuple[float, float] | None
+
+
+@dataclass
+class TrialSpec:
+    """Everything that defines one trip (all randomness flows from ``seed``)."""
+
+    seed: int
+    map_path: str
+    scenario: str = "static"  # "static" | "rearranged"
+    map_update: str = (
+        "none"  # rearranged: "before" (daemon gets the new map) | "during" (file changes mid-trip)
+    )
+    config_path: str | None = None
+
+
+@dataclass
+class TrialResult:
+    """What happened on one trip."""
+
+    seed: int
+    scenario: str
+    map_update: str
+    destination: str
+    start_xy: tuple[float, float]
+    goal_xy: tuple[float, float]
+    success: bool
+    outcome: str  # "arrived" | "collision" | "timeout" | "arrived_far" | "no_route"
+    collision: bool
+    time_s: float
+    walked_m: float
+    optimal_m: float
+    path_ratio: float
+    arrival_error_m: float | None
+    says: list[Spoken] = field(default_factory=list)
+    track: list[tuple[float, float, float, float]] = field(default_factory=list)  # t, x, y, bearing
+    fixes: list[tuple[float, float, float, bool]] = field(default_factory=list)  # t, x, y, valid
+    routes: list[Route] = field(default_factory=list)
+    statuses: list[Status] = field(default_factory=list)
+    map_changed_t: float | None = None
+    collision_xy: tuple[float, float] | None = None
+    counters: dict[str, int] = field(default_factory=dict)
+    world: Occupancy | None = None  # the true room
+    map_occ: Occupancy | None = None  # what the daemon's map said at the start
+    anchors: list[tuple[str, float, float]] = field(default_factory=list)
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-able figures of the trip (no tracks)."""
+        return {
+            "seed": self.seed,
+            "scenario": self.scenario,
+            "map_update": self.map_update,
+            "destination": self.destination,
+            "start": list(self.start_xy),
+            "goal": list(self.goal_xy),
+            "success": self.success,
+            "outcome": self.outcome,
+            "collision": self.collision,
+            "time_s": round(self.time_s, 2),
+            "walked_m": round(self.walked_m, 3),
+            "optimal_m": round(self.optimal_m, 3),
+            "path_ratio": round(self.path_ratio, 3),
+            "arrival_error_m": None if self.arrival_error_m is None else round(self.arrival_error_m, 3),
+            "says": len(self.says),
+            "map_changed_t": self.map_changed_t,
+        }
+
+
+# ---------------------------------------------------------------------- the daemon side
+
+
+def _sim_config(map_path: str, config_path: str | None) -> Any:
+    """The daemon config the trial runs: ``config_path`` (or examples/sim.toml) with the map swapped in."""
+    import tomllib
+
+    from uwbnav.daemon.config import config_from_dict
+
+    doc: dict[str, Any] = {}
+    base = Path(config_path) if config_path else default_sim_config()
+    if base is not None and base.is_file():
+        doc = tomllib.loads(base.read_text(encoding="utf-8"))
+        # Paths in the file are relative to it; make them absolute before moving the map.
+        for sec in ("uwb", "imu", "buttons"):
+            doc.get(sec, {}).pop("replay_path", None)
+    doc.setdefault("map", {})["path"] = str(Path(map_path).resolve())
+    doc["map"].pop("anchors", None)
+    doc.setdefault("uwb", {})["backend"] = "sim"
+    doc.setdefault("imu", {})["backend"] = "sim"
+    doc.setdefault("buttons", {})["backend"] = "sim"
+    doc.setdefault("speech", {})["backend"] = "recording"
+    doc["speech"].pop("recording_path", None)
+    return config_from_dict(doc, str(base) if base is not None and base.is_file() else "<config>")
+
+
+def default_sim_config() -> Path | None:
+    """``examples/sim.toml`` of a source checkout, if there is one."""
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        cand = parent / "examples" / "sim.toml"
+        if cand.is_file():
+            return cand
+    return None
+
+
+def bundled_map(name: str = "lab") -> Path:
+    """The YAML of a bundled map (``maps/<name>/``)."""
+    from uwbnav.errors import MapError
+
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        d = parent / "maps" / name
+        if d.is_dir():
+            if (d / f"{name}.yaml").is_file():
+                return d / f"{name}.yaml"
+            # The map YAML, not its layout source or its destinations/anchors sidecar.
+            ymls = [
+                y
+                for y in sorted(d.glob("*.yaml"))
+                if y.name != "layout.yaml" and not y.name.endswith(".nav.yaml")
+            ]
+            if ymls:
+                return ymls[0]
+    raise MapError(f"no bundled map {name!r} (looked for maps/{name}/*.yaml above {here.parent})")
+
+
+def build_daemon(cfg: Any) -> Any:
+    """The Navigator the daemon itself would build from ``cfg``."""
+    from uwbnav.daemon.wiring import build_navigator
+
+    nav = build_navigator(cfg)
+    return nav[0] if isinstance(nav, tuple) else nav
+
+
+def room_occupancy(navmap: Any, layout: Any = None) -> Occupancy:
+    """The true room of a map: its obstacles, with furniture heights when a layout is known.
+
+    ``layout`` is a :class:`uwbnav.planning.Layout` or the map YAML path, whose folder's
+    ``layout.yaml`` is used when it renders to exactly this map.
+    """
+    occ = Occupancy.from_navmap(navmap)
+    if isinstance(layout, str | Path):
+        lp = Path(layout).parent / "layout.yaml"
+        if not lp.is_file():
+            return occ
+        from uwbnav.planning import Layout
+
+        try:
+            layout = Layout.load(lp)
+        except (OSError, ValueError):
+            return occ
+    return occ.with_layout_heights(layout) if layout is not None else occ
+
+
+# ---------------------------------------------------------------------- sampling a trip
+
+
+def sample_trip(
+    rng: np.random.Generator,
+    world_occ: Occupancy,
+    map_occ: Occupancy,
+    navmap: Any,
+    optimal: Callable[[tuple[float, float], tuple[float, float]], float | None],
+    body_radius_m: float,
+) -> tuple[tuple[float, float], Any, float]:
+    """A random start (free with room to stand in the world and on the map) and destination."""
+    x0, x1, y0, y1 = world_occ.extent_m
+    dests = list(navmap.destinations)
+    if not dests:
+        from uwbnav.errors import MapError
+
+        raise MapError(f"{getattr(navmap, 'path', 'map')}: no destinations to walk to")
+    need = body_radius_m + START_CLEARANCE_M
+    for _ in range(2000):
+        x = float(rng.uniform(x0, x1))
+        y = float(rng.uniform(y0, y1))
+        if world_occ.clearance_m(x, y, need + 0.1) < need or map_occ.clearance_m(x, y, need + 0.1) < need:
+            continue
+        order = rng.permutation(len(dests))
+        for i in order:
+            d = dests[int(i)]
+            if math.hypot(d.x_m - x, d.y_m - y) < MIN_TRIP_M:
+                continue
+            length = optimal((x, y), (d.x_m, d.y_m))
+            if length is not None:
+                return (x, y), d, length
+    from uwbnav.errors import MapError
+
+    raise MapError("could not find a free start with a reachable destination in 2000 tries")
+
+
+def path_length_to_circle(path_xy: Any, goal_xy: tuple[float, float], radius_m: float) -> float:
+    """Length of a polyline from its start until it first enters the circle around the goal.
+
+    That is what a perfect walker walks before "arrived": the fair optimum for the path ratio.
+    """
+    pts = [(float(p[0]), float(p[1])) for p in path_xy]
+    if not pts:
+        return 0.0
+    gx, gy = goal_xy
+    if math.hypot(pts[0][0] - gx, pts[0][1] - gy) <= radius_m:
+        return 0.0
+    total = 0.0
+    for (x0, y0), (x1, y1) in itertools.pairwise(pts):
+        seg = math.hypot(x1 - x0, y1 - y0)
+        if math.hypot(x1 - gx, y1 - gy) <= radius_m and seg > 0:
+            # Solve |p0 + s·(p1 − p0) − g| = r for the first s in [0, 1].
+            dx, dy = (x1 - x0) / seg, (y1 - y0) / seg
+            fx, fy = x0 - gx, y0 - gy
+            b = fx * dx + fy * dy
+            c = fx * fx + fy * fy - radius_m * radius_m
+            s = -b - math.sqrt(max(0.0, b * b - c))
+            return total + max(0.0, min(seg, s))
+        total += seg
+    return total
+
+
+# ---------------------------------------------------------------------- the trip
+
+
+def run_trial(spec: TrialSpec, *, timeout_s: float | None = None) -> TrialResult:
+    """Run one seeded trip and return what happened (deterministic for a given spec)."""
+    from uwbnav.planning import RoutePlanner, load_map
+
+    rng_world, rng_radio, rng_imu, rng_walker = make_rngs(spec.seed, 4)
+    base_cfg = _sim_config(spec.map_path, spec.config_path)
+    planning = base_cfg.params.get("planning")
+    body_radius_m = float(getattr(planning, "body_radius_m", 0.25))
+    tag_height_m = float(base_cfg.uwb.tag_height_m) or 1.7
+    heading_offset_deg = float(base_cfg.imu.heading_offset_deg)
+
+    with tempfile.TemporaryDirectory(prefix="uwbnav-sim-") as tmp:
+        world_map = load_map(spec.map_path)
+        daemon_path = Path(spec.map_path)
+        moved: Any = None
+        if spec.scenario == "rearranged":
+            moved, world_path = _rearrange(spec, rng_world, Path(tmp) / "world")
+            world_map = load_map(world_path)
+            if spec.map_update == "before":
+                daemon_path = world_path
+            else:
+                # The daemon watches its own copy of the original map; mid-trip the copy is
+                # overwritten with the new layout, as an admin would save an edited map.
+                shutil.copytree(Path(spec.map_path).parent, Path(tmp) / "daemon")
+                daemon_path = Path(tmp) / "daemon" / Path(spec.map_path).name
+        cfg = (
+            base_cfg
+            if daemon_path == Path(spec.map_path)
+            else _sim_config(str(daemon_path), spec.config_path)
+        )
+        nav = build_daemon(cfg)
+        world_occ = room_occupancy(world_map, moved if moved is not None else Path(spec.map_path))
+        map_occ = Occupancy.from_navmap(nav.navmap)
+
+        truth_planner = (
+            RoutePlanner(world_map, params=planning) if planning is not None else RoutePlanner(world_map)
+        )
+
+        guidance = base_cfg.params.get("guidance")
+        arrival_radius_m = float(getattr(guidance, "arrival_radius_m", 1.0))
+
+        def optimal(a: tuple[float, float], b: tuple[float, float]) -> float | None:
+            res = truth_planner.plan(a, b)
+            if not res.reachable:
+                return None
+            return path_length_to_circle(res.path_xy or res.waypoints_xy, b, arrival_radius_m)
+
+        start, dest, optimal_m = sample_trip(
+            rng_world, world_occ, map_occ, nav.navmap, optimal, body_radius_m
+        )
+        params = WorldParams(
+            tag_height_m=tag_height_m, body_radius_m=body_radius_m, heading_offset_deg=heading_offset_deg
+        )
+        walker = Walker(start[0], start[1], float(rng_walker.uniform(0, 360)), params.walker, rng_walker)
+        anchors = sim_anchors(world_map.anchors)
+        world = SimWorld(world_occ, anchors, walker, params, radio_rng=rng_radio, imu_rng=rng_imu)
+        limit = timeout_s if timeout_s is not None else TIMEOUT_BASE_S + TIMEOUT_PER_M_S * optimal_m
+        change: _MapChangePlan | None = None
+        if spec.map_update == "during" and moved is not None:
+            from uwbnav.daemon.mapwatch import MapWatcher
+
+            change = _MapChangePlan(
+                at_walked_m=float(rng_world.uniform(0.1, 0.35)) * optimal_m,
+                write=lambda: moved.save(daemon_path.parent, daemon_path.stem),
+                watcher=MapWatcher(
+                    daemon_path, load_map, navmap=nav.navmap, interval_s=float(cfg.map.watch_interval_s)
+                ),
+            )
+        result = _run(spec, nav, world, dest, optimal_m, limit, change)
+        result.map_occ = map_occ
+        return result
+
+
+@dataclass
+class _MapChangePlan:
+    at_walked_m: float
+    write: Callable[[], Any]
+    watcher: Any
+    written_t: float | None = None
+    next_poll_t: float = 0.0
+
+
+def _rearrange(spec: TrialSpec, rng: np.random.Generator, out_dir: Path) -> tuple[Any, Path]:
+    """Move the furniture of the map's layout; returns the moved layout and its saved map YAML."""
+    from uwbnav.errors import MapError
+    from uwbnav.planning import Layout
+
+    layout_path = Path(spec.map_path).parent / "layout.yaml"
+    if not layout_path.is_file():
+        raise MapError(f"{spec.map_path}: the rearranged scenario needs a layout.yaml beside the map")
+    # Layout.rearranged takes a random.Random; seed one from the trial's world stream.
+    moved = Layout.load(layout_path).rearranged(random.Random(int(rng.integers(2**62))))
+    name = Path(spec.map_path).stem
+    out_dir.mkdir(parents=True, exist_ok=True)
+    saved = moved.save(out_dir, name)
+    return moved, Path(saved) if saved else out_dir / f"{name}.yaml"
+
+
+def _run(
+    spec: TrialSpec,
+    nav: Any,
+    world: SimWorld,
+    dest: Any,
+    optimal_m: float,
+    limit_s: float,
+    change: _MapChangePlan | None,
+) -> TrialResult:
+    walker = world.walker
+    says: list[Spoken] = []
+    fixes: list[tuple[float, float, float, bool]] = []
+    routes: list[Route] = []
+    statuses: list[Status] = []
+    est: list[tuple[float, float] | None] = [None]
+    arrival_radius_m = float(getattr(getattr(nav.guide, "params", None), "arrival_radius_m", 1.0))
+
+    def handle(outs: list[Any]) -> None:
+        for o in outs:
+            if isinstance(o, Fix):
+                fixes.append((o.t, o.x_m, o.y_m, o.valid))
+                if o.valid:
+                    est[0] = (o.x_m, o.y_m)
+            elif isinstance(o, Say):
+                says.append(Spoken(o.t, o.command, o.text, walker.xy, est[0]))
+                world.hear(o)
+            elif isinstance(o, Route):
+                routes.append(o)
+            elif isinstance(o, Status):
+                statuses.append(o)
+
+    t = 0.0
+    started_t: float | None = None
+    walked_at_start = 0.0
+    map_changed_t: float | None = None
+    outcome = "timeout"
+    arrival_error: float | None = None
+    while True:
+        t = round(t + STEP_S, 6)
+        for rec in world.advance(t):
+            handle(nav.feed(rec))
+        handle(nav.tick(t))
+        if started_t is None and t >= SETTLE_S:
+            started_t = t
+            walked_at_start = walker.walked_m
+            handle(nav.navigate_to(t, dest.name))
+        if world.collision is not None:
+            outcome = "collision"
+            break
+        if started_t is not None:
+            if change is not None and map_changed_t is None:
+                if change.written_t is None and walker.walked_m - walked_at_start >= change.at_walked_m:
+                    change.write()
+                    change.written_t = t
+                if t >= change.next_poll_t:
+                    # The daemon's map watcher: poll every interval, reload on a settled change.
+                    change.next_poll_t = t + change.watcher.interval_s
+                    got = change.watcher.poll()
+                    if got is not None and got.accepted:
+                        map_changed_t = t
+                        handle(nav.reload_map(t, got.navmap))
+            if walker.done:
+                arrival_error = world.true_distance_to(dest.x_m, dest.y_m)
+                outcome = "arrived" if arrival_error <= arrival_radius_m + ARRIVAL_SLACK_M else "arrived_far"
+                break
+            if any(r.reason == "unreachable" for r in routes[-1:]):
+                outcome = "no_route"
+                break
+            if t - started_t > limit_s:
+                outcome = "timeout"
+                break
+    walked = walker.walked_m - walked_at_start
+    col = world.collision
+    return TrialResult(
+        seed=spec.seed,
+        scenario=spec.scenario,
+        map_update=spec.map_update,
+        destination=dest.name,
+        start_xy=(world.track[0][1], world.track[0][2]),
+        goal_xy=(float(dest.x_m), float(dest.y_m)),
+        success=outcome == "arrived",
+        outcome=outcome,
+        collision=col is not None,
+        time_s=t - (started_t if started_t is not None else t),
+        walked_m=walked,
+        optimal_m=optimal_m,
+        path_ratio=walked / optimal_m if optimal_m > 0 else math.nan,
+        arrival_error_m=arrival_error,
+        says=says,
+        track=list(world.track),
+        fixes=fixes,
+        routes=routes,
+        statuses=statuses,
+        map_changed_t=map_changed_t,
+        collision_xy=(col.x_m, col.y_m) if col else None,
+        counters=dict(world.radio.counters),
+        world=world.occupancy,
+        anchors=[(a.id, a.x_m, a.y_m) for a in world.anchors],
+    )

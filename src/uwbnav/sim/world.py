@@ -1,0 +1,137 @@
+"""The simulated world: the true room, the person in it, and the sensors that observe them.
+
+:class:`SimWorld` owns the ground truth (the occupancy of the room as it really is, the
+walker's true pose) and the sensor models (radio, IMU). :meth:`SimWorld.advance` moves
+simulated time forward in small physics steps and returns the sensor records produced
+meanwhile, in time order, exactly as the drivers would deliver them to the daemon.
+
+The world does not know about the daemon. Whoever runs it (a trial, the ``sim`` sources of the
+live daemon) feeds the records to the navigator and hands what the navigator says back to
+:meth:`SimWorld.hear`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from uwbnav.records import Heading, Range, Record, Say
+from uwbnav.sim.collision import Occupancy, body_collides
+from uwbnav.sim.imu import Imu, ImuParams
+from uwbnav.sim.radio import Radio, RadioParams, SimAnchor
+from uwbnav.sim.walker import Walker, WalkerParams
+
+#: Physics step. 20 ms moves a fast walker 2 cm, a fifth of a map cell, so no collision with a
+#: single cell is stepped over, and turns at 70°/s advance 1.4° a step.
+PHYSICS_DT_S = 0.02
+
+
+@dataclass(frozen=True)
+class WorldParams:
+    """Everything about the simulated world that is not the room itself."""
+
+    radio: RadioParams = field(default_factory=RadioParams)
+    imu: ImuParams = field(default_factory=ImuParams)
+    walker: WalkerParams = field(default_factory=WalkerParams)
+    tag_height_m: float = 1.7  # helmet-mounted tag
+    body_radius_m: float = 0.25
+    heading_offset_deg: float = 0.0  # what the daemon's config adds to the raw yaw
+
+
+@dataclass
+class Collision:
+    """Where and when the body first touched something solid."""
+
+    t: float
+    x_m: float
+    y_m: float
+
+
+def make_rngs(seed: int, n: int = 4) -> list[np.random.Generator]:
+    """Independent generators for the world's parts from one seed (stable across numpy versions)."""
+    return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
+
+
+class SimWorld:
+    """The true room, the person and the sensors, advanced by simulated time."""
+
+    def __init__(
+        self,
+        occupancy: Occupancy,
+        anchors: Sequence[SimAnchor],
+        walker: Walker,
+        params: WorldParams,
+        *,
+        radio_rng: np.random.Generator,
+        imu_rng: np.random.Generator,
+        t0: float = 0.0,
+    ) -> None:
+        self.occupancy = occupancy
+        self.anchors = list(anchors)
+        self.walker = walker
+        self.params = params
+        self.t = float(t0)
+        self.radio = Radio(self.anchors, occupancy, params.radio, radio_rng, t0=t0)
+        self.imu = Imu(params.imu, imu_rng, heading_offset_deg=params.heading_offset_deg, t0=t0)
+        self.collision: Collision | None = None
+        self.track: list[tuple[float, float, float, float]] = [
+            (t0, walker.x_m, walker.y_m, walker.bearing_deg)
+        ]
+        self.heard: list[Say] = []
+
+    @property
+    def tag_xyz(self) -> tuple[float, float, float]:
+        """The tag's true position (on the helmet, above the body centre)."""
+        return (self.walker.x_m, self.walker.y_m, self.params.tag_height_m)
+
+    def set_occupancy(self, occupancy: Occupancy) -> None:
+        """Furniture moved in the real room."""
+        self.occupancy = occupancy
+        self.radio.set_occupancy(occupancy)
+
+    def hear(self, say: Say) -> None:
+        """The user heard an instruction."""
+        self.heard.append(say)
+        self.walker.hear(say)
+
+    def colliding(self) -> bool:
+        """True when the body circle touches a solid cell now."""
+        return body_collides(self.occupancy, self.walker.x_m, self.walker.y_m, self.params.body_radius_m)
+
+    def advance(self, t_end: float) -> list[Record]:
+        """Move time to ``t_end``; the sensor records produced meanwhile, in time order."""
+        out: list[Record] = []
+        while self.t < t_end - 1e-12:
+            t_next = min(self.t + PHYSICS_DT_S, t_end)
+            dt = t_next - self.t
+            moved = self.walker.moving or self.walker.mode in ("rotating",)
+            self.walker.step(t_next, dt)
+            if moved or self.walker.moving:
+                self.track.append((t_next, self.walker.x_m, self.walker.y_m, self.walker.bearing_deg))
+                if self.collision is None and self.colliding():
+                    self.collision = Collision(t_next, self.walker.x_m, self.walker.y_m)
+            out.extend(self._sense(t_next))
+            self.t = t_next
+        return out
+
+    def _sense(self, t_until: float) -> list[Record]:
+        recs: list[Record] = []
+        while True:
+            t_r, t_h = self.radio.next_t, self.imu.next_t
+            if min(t_r, t_h) > t_until:
+                break
+            if t_r <= t_h:
+                r: Range | None = self.radio.measure(self.tag_xyz, self.walker.bearing_deg)
+                if r is not None:
+                    recs.append(r)
+            else:
+                h: Heading = self.imu.measure(self.walker.bearing_deg)
+                recs.append(h)
+        return recs
+
+    def true_distance_to(self, x_m: float, y_m: float) -> float:
+        """Horizontal distance from the walker's true position to a point."""
+        return math.hypot(self.walker.x_m - x_m, self.walker.y_m - y_m)

@@ -1,0 +1,106 @@
+"""Serve a recorded session in the status page (``uwbnav view``).
+
+The page plays the session itself (play/pause/seek/speed) through the same reducer that consumes
+the live stream, so the server only hands over the records once (``/api/session``) and the map.
+Nothing is simulated or recomputed here: what is shown is exactly what the log says happened.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import signal
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from uwbnav.errors import LogFormatError
+from uwbnav.logs import LogReport, iter_log
+from uwbnav.web.hub import StatusHub
+from uwbnav.web.payload import navmap_payload
+from uwbnav.web.server import StatusServer
+
+#: A browser copes with a few hundred thousand small records (an hour at 40 ranges/s is ~150 k);
+#: beyond this the page would stall, so the tail is cut with a warning instead.
+MAX_SESSION_RECORDS = 500_000
+
+
+def load_session(path: str | Path, *, warn: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
+    """The records of a session log as dicts, in file order; damaged lines are skipped with ``warn``.
+
+    :raises LogFormatError: the file cannot be read or holds no usable record.
+    """
+    report = LogReport(str(path))
+    out: list[dict[str, Any]] = []
+    for rec in iter_log(path, report=report, warn=warn):
+        if len(out) >= MAX_SESSION_RECORDS:
+            if warn:
+                warn(f"{path}: more than {MAX_SESSION_RECORDS} records; the rest is not shown")
+            break
+        out.append(rec.to_dict())
+    if not out:
+        raise LogFormatError(f"{path}: no usable records ({report.lines} lines read)")
+    return out
+
+
+def load_map_info(
+    map_path: str | Path | None = None, config_path: str | Path | None = None
+) -> tuple[dict[str, Any], str]:
+    """The page's map payload from a map file or a daemon config (its ``map.path``).
+
+    Returns ``(payload, description)``; with neither argument the payload is empty and the page
+    fits its view to the recorded track. :raises MapError: / :raises ConfigError: naming the file.
+    """
+    heading_offset_deg = 0.0
+    body_radius_m: float | None = None
+    if config_path is not None:
+        from uwbnav.daemon.config import load_config  # only `view --config` needs the daemon
+
+        cfg = load_config(config_path)
+        map_path = cfg.map.path
+        heading_offset_deg = float(cfg.imu.heading_offset_deg)
+        body_radius_m = getattr(cfg.params.get("planning"), "body_radius_m", None)
+    if map_path is None:
+        return {}, "no map"
+    from uwbnav.planning.inflation import inflate
+    from uwbnav.planning.mapfile import load_map
+    from uwbnav.planning.params import PlanningParams
+
+    navmap = load_map(map_path)
+    if body_radius_m is None:
+        body_radius_m = PlanningParams().body_radius_m
+    inflated = inflate(navmap.grid, navmap.resolution_m, body_radius_m)
+    return navmap_payload(navmap, inflated, heading_offset_deg=heading_offset_deg), str(map_path)
+
+
+async def serve_session(
+    records: list[dict[str, Any]],
+    map_info: dict[str, Any],
+    *,
+    host: str = "127.0.0.1",
+    port: int = 8766,
+    token: str | None = None,
+    allow_remote: bool = False,
+    on_ready: Callable[[StatusServer], None] | None = None,
+    stop: asyncio.Event | None = None,
+) -> None:
+    """Serve ``records`` for replay until ``stop`` is set or SIGINT/SIGTERM arrives."""
+    server = StatusServer(
+        StatusHub(), map_info, host=host, port=port, token=token, allow_remote=allow_remote, session=records
+    )
+    await server.start()
+    stop = stop or asyncio.Event()
+    loop = asyncio.get_running_loop()
+    installed = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
+            loop.add_signal_handler(sig, stop.set)
+            installed.append(sig)
+    try:
+        if on_ready:
+            on_ready(server)
+        await stop.wait()
+    finally:
+        for sig in installed:
+            loop.remove_signal_handler(sig)
+        await server.stop()

@@ -1,0 +1,226 @@
+"""The App with fake parts: logging order, speech, supervision, silence, signals, watchdog."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import os
+import signal
+import socket
+
+import pytest
+from daemon_fakes import FakeNavigator, FakeSpeaker, ListSource
+
+from uwbnav.daemon.app import App, SourceSpec
+from uwbnav.daemon.notify import Notifier
+from uwbnav.daemon.supervisor import Supervisor
+from uwbnav.logs.recorder import SessionRecorder
+from uwbnav.records import Range
+
+
+class Clock:
+    def __init__(self):
+        self.t = 0.0
+        self._loop = asyncio.get_running_loop()
+        self._t0 = self._loop.time()
+
+    def __call__(self):
+        return self._loop.time() - self._t0
+
+
+def _lines(rec):
+    out = []
+    for p in rec.paths:
+        out += [json.loads(x) for x in p.read_text().splitlines()]
+    return out
+
+
+async def _until(cond, timeout_s=3.0):
+    loop = asyncio.get_running_loop()
+    end = loop.time() + timeout_s
+    while not cond():
+        if loop.time() > end:
+            raise AssertionError("condition not reached")
+        await asyncio.sleep(0.01)
+
+
+def _app(tmp_path, specs, nav=None, **kw):
+    nav = nav or FakeNavigator()
+    speaker = FakeSpeaker()
+    rec = SessionRecorder(tmp_path / "logs")
+    sup = Supervisor(backoff_initial_s=0.01, backoff_max_s=0.05)
+    app = App(
+        nav, specs, speaker, rec, clock=kw.pop("clock", None) or Clock(), supervisor=sup, tick_hz=50, **kw
+    )
+    return app, nav, speaker, rec
+
+
+async def test_records_are_logged_fed_and_spoken_in_order(tmp_path):
+    ranges = [Range(0.0, f"A{i % 4}", 2.0) for i in range(20)]
+    spec = SourceSpec("uwb", lambda: ListSource(ranges), stale_after_s=None)
+    app, nav, speaker, rec = _app(tmp_path, [spec])
+    task = asyncio.create_task(app.run())
+    await _until(lambda: len(speaker.said) >= 3)  # ready + two go_straight
+    app.request_stop("test")
+    assert await task == 0
+    assert speaker.tones == ["ready"]
+    assert [s.command for s in speaker.said] == ["ready", "go_straight", "go_straight"]
+    assert speaker.stopped
+    lines = _lines(rec)
+    kinds = [d["type"] for d in lines]
+    assert kinds[0] == "session" and kinds[-1] == "status"  # header ... "daemon stopped"
+    assert "ready" in kinds and "tick" in kinds
+    ts = [d["t"] for d in lines[1:]]
+    assert ts == sorted(ts)  # the Navigator sees non-decreasing time
+    # every say is logged right after the record that caused it
+    for i, d in enumerate(lines):
+        if d["type"] == "say" and d["command"] == "go_straight":
+            assert lines[i - 1]["type"] == "range"
+    feeds = [c for c in nav.calls if c[0] == "feed"]
+    assert len(feeds) == 20
+
+
+async def test_restamped_source_gets_the_app_clock(tmp_path):
+    ranges = [Range(1000.0 + i, "A1", 2.0) for i in range(3)]
+    spec = SourceSpec("uwb", lambda: ListSource(ranges), stale_after_s=None, restamp=True)
+    app, nav, _speaker, _rec = _app(tmp_path, [spec])
+    task = asyncio.create_task(app.run())
+    await _until(lambda: len([c for c in nav.calls if c[0] == "feed"]) == 3)
+    app.request_stop()
+    await task
+    assert all(c[1].t < 100 for c in nav.calls if c[0] == "feed")
+
+
+async def test_a_source_that_raises_is_restarted(tmp_path):
+    made = []
+
+    class Boom(ListSource):
+        async def records(self):
+            await asyncio.sleep(0.01)
+            yield Range(0.0, "A1", 2.0)
+            raise OSError(5, "Input/output error")
+
+    def make():
+        made.append(1)
+        return Boom([]) if len(made) == 1 else ListSource([Range(0.0, "A2", 2.0)])
+
+    app, nav, _speaker, rec = _app(tmp_path, [SourceSpec("uwb", make, stale_after_s=None)])
+    task = asyncio.create_task(app.run())
+    await _until(lambda: any(c[0] == "feed" and c[1].anchor == "A2" for c in nav.calls))
+    app.request_stop()
+    await task
+    assert len(made) == 2
+    errs = [d for d in _lines(rec) if d["type"] == "source" and d["state"] == "error"]
+    assert errs and "Input/output error" in errs[0]["detail"]
+
+
+async def test_a_silent_source_is_announced_once_reopened_and_recovered(tmp_path):
+    made = []
+
+    def make():
+        made.append(1)
+        if len(made) == 1:
+            return ListSource([Range(0.0, "A1", 2.0)])  # one record, then silence
+        return ListSource([Range(0.0, "A1", 2.0)] * 5, period_s=0.01)
+
+    app, _nav, speaker, rec = _app(tmp_path, [SourceSpec("uwb", make, stale_after_s=0.2)])
+    task = asyncio.create_task(app.run())
+    await _until(lambda: any(s.command == "position_back" for s in speaker.said))
+    app.request_stop()
+    await task
+    assert [s.command for s in speaker.said].count("position_lost") == 1
+    src = [(d["state"], d.get("was")) for d in _lines(rec) if d["type"] == "source"]
+    assert src[:2] == [("lost", None), ("ok", "lost")]
+    assert len(made) >= 2
+
+
+async def test_no_device_announcement_while_guidance_runs(tmp_path):
+    nav = FakeNavigator()
+    nav.state = "navigating"  # the guide says "position lost" itself
+    spec = SourceSpec("uwb", lambda: ListSource([]), stale_after_s=0.1)
+    app, _nav, speaker, rec = _app(tmp_path, [spec], nav=nav)
+    task = asyncio.create_task(app.run())
+    await _until(lambda: any(d["type"] == "source" for d in _lines(rec)))
+    app.request_stop()
+    await task
+    assert [s.command for s in speaker.said] == ["ready"]
+
+
+async def test_a_navigator_exception_drops_one_record_not_the_daemon(tmp_path, caplog):
+    nav = FakeNavigator()
+    nav.raise_on_anchor = "BAD"
+    recs = [Range(0.0, "BAD", 1.0)] + [Range(0.0, "A1", 1.0)] * 10
+    app, _nav, speaker, _rec = _app(
+        tmp_path, [SourceSpec("uwb", lambda: ListSource(recs), stale_after_s=None)], nav=nav
+    )
+    task = asyncio.create_task(app.run())
+    await _until(lambda: any(s.command == "go_straight" for s in speaker.said))
+    app.request_stop()
+    await task
+    assert app.errors == 1
+    assert "navigator bug" in caplog.text
+
+
+async def test_ready_and_watchdog_over_notify_socket(tmp_path):
+    path = tmp_path / "n.sock"
+    s = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+    s.bind(str(path))
+    s.setblocking(False)
+    notifier = Notifier(env={"NOTIFY_SOCKET": str(path), "WATCHDOG_USEC": "100000"})
+    app, _nav, _speaker, _rec = _app(tmp_path, [], notifier=notifier)
+    task = asyncio.create_task(app.run())
+    got: list[bytes] = []
+
+    def drain():
+        while True:
+            try:
+                got.append(s.recv(256))
+            except BlockingIOError:
+                return
+
+    await _until(lambda: drain() or got.count(b"WATCHDOG=1") >= 3)
+    app.request_stop()
+    await task
+    drain()
+    s.close()
+    assert got[0].startswith(b"READY=1")
+    assert got[-1] == b"STOPPING=1"
+
+
+async def test_sigterm_stops_the_run(tmp_path):
+    app, _nav, speaker, rec = _app(tmp_path, [SourceSpec("uwb", lambda: ListSource([]), stale_after_s=None)])
+    task = asyncio.create_task(app.run())
+    await _until(lambda: app.ready)
+    os.kill(os.getpid(), signal.SIGTERM)
+    assert await asyncio.wait_for(task, 3.0) == 0
+    assert speaker.stopped
+    last = _lines(rec)[-1]
+    assert last["type"] == "status" and last["detail"] == "SIGTERM"
+
+
+async def test_map_change_reaches_the_navigator_and_a_bad_one_is_logged(tmp_path):
+    from uwbnav.daemon.mapwatch import MapChange
+
+    app, nav, _speaker, rec = _app(tmp_path, [])
+
+    class W:
+        map_path = tmp_path / "m.yaml"
+
+        async def run(self, cb):
+            cb(MapChange("bad", None, "m.yaml: line 3: bad"))
+            cb(MapChange("good", {"grid": 1}))
+            await asyncio.Event().wait()
+
+    app.map_watcher = W()
+    task = asyncio.create_task(app.run())
+    await _until(lambda: any(c[0] == "reload_map" for c in nav.calls))
+    app.request_stop()
+    await task
+    maps = [d for d in _lines(rec) if d["type"] == "map"]
+    assert [m["state"] for m in maps] == ["rejected", "reloaded"]
+    assert maps[0]["reason"] == "m.yaml: line 3: bad"
+
+
+@pytest.fixture(autouse=True)
+def _no_lingering_tasks():
+    yield
