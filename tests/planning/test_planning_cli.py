@@ -45,8 +45,21 @@ def test_planning_cli_bad_input_exits_2_with_one_line(repo_root, tmp_path):
     assert p.returncode == 2 and str(bad) in p.stderr and len(p.stderr.strip().splitlines()) == 1
 
 
-def test_planning_cli_unreachable_exits_1_with_reason(repo_root):
-    p = _plan("maps/lab/lab.yaml", "--start", "1,1", "--goal", "20,20", "--json", cwd=repo_root)
-    assert p.returncode == 1
+def test_planning_cli_unreachable_exits_1_with_reason(repo_root, tmp_path):
+    grid = tmp_path / "walled.txt"
+    # the right-hand room is sealed off by a wall
+    grid.write_text(
+        "; resolution: 0.1\n"
+        + "\n".join("#" * 40 if r in (0, 19) else "#" + "." * 18 + "#" + "." * 19 + "#" for r in range(20))
+        + "\n"
+    )
+    p = _plan(str(grid), "--start", "0.5,1.0", "--goal", "3.0,1.0", "--json", cwd=repo_root)
+    assert p.returncode == 1, p.stderr
     assert json.loads(p.stdout)["reachable"] is False
-    assert "outside the map" in p.stderr
+    assert "no route" in p.stderr or "unreachable" in p.stderr
+
+
+def test_planning_cli_point_off_the_map_is_bad_input(repo_root):
+    p = _plan("maps/lab/lab.yaml", "--start", "1,1", "--goal", "20,20", "--json", cwd=repo_root)
+    assert p.returncode == 2
+    assert "outside the map" in p.stderr and len(p.stderr.strip().splitlines()) == 1

@@ -49,6 +49,14 @@ def run(args: argparse.Namespace) -> int:
     except MapError:
         d = nav.destination(args.goal)  # not X,Y: a destination name (MapError lists the known ones)
         goal = (d.x_m, d.y_m)
+    for what, (x, y) in (("start", start), ("goal", goal)):
+        # A point off the map is a typo, not an unreachable goal: bad input, exit 2.
+        if not (0.0 <= x - nav.origin_xy[0] <= nav.width_m and 0.0 <= y - nav.origin_xy[1] <= nav.height_m):
+            raise MapError(
+                f"--{what} ({x:.2f}, {y:.2f}) is outside the map {args.map} "
+                f"({nav.origin_xy[0]:.1f}..{nav.origin_xy[0] + nav.width_m:.1f} x "
+                f"{nav.origin_xy[1]:.1f}..{nav.origin_xy[1] + nav.height_m:.1f} m)"
+            )
     params = PlanningParams() if args.body_radius is None else PlanningParams(body_radius_m=args.body_radius)
     planner = RoutePlanner(nav, params=params)
     result = planner.plan(start, goal)

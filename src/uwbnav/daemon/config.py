@@ -140,6 +140,7 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         _k("port", "int", 8765, "", "TCP port", min=1, max=65535),
         _k("token", "str", "", "", "access token (>= 16 characters), required with allow_remote"),
         _k("allow_remote", "bool", False, "", "allow a non-loopback host (then a token is required)"),
+        _k("rate_hz", "float", 5.0, "Hz", "frames per second sent to each browser: smooth enough to watch a walker, ~nothing for the Pi", min=0.2, max=50.0),
     ),
     "sim": (
         _k("seed", "int", 0, "", "random seed of the simulated walker and radio", min=0, max=2**31 - 1),

@@ -365,7 +365,7 @@ def build_app(cfg: Config, *, clock: AppClock | None = None, notifier: Any = Non
     )
     hub = server = None
     if cfg.status_page.enabled:
-        hub, server = _status_page(cfg, navmap)
+        hub, server = _status_page(cfg, navmap, getattr(nav.planner, "inflated", None))
     recorder = SessionRecorder(
         cfg.log_dir,
         max_file_bytes=int(cfg.log.max_file_mb * 1e6),
@@ -393,14 +393,14 @@ def build_app(cfg: Config, *, clock: AppClock | None = None, notifier: Any = Non
     return app
 
 
-def _status_page(cfg: Config, navmap: Any) -> tuple[Any, Any]:
+def _status_page(cfg: Config, navmap: Any, inflated: Any) -> tuple[Any, Any]:
     from uwbnav.web import StatusHub, StatusServer, navmap_payload
 
     sp = cfg.status_page
-    hub = StatusHub()
+    hub = StatusHub(rate_hz=sp.rate_hz)
     server = StatusServer(
         hub,
-        navmap_payload(navmap, heading_offset_deg=cfg.imu.heading_offset_deg),
+        navmap_payload(navmap, inflated, heading_offset_deg=cfg.imu.heading_offset_deg),
         host=sp.host,
         port=sp.port,
         token=sp.token or None,
