@@ -18,7 +18,6 @@ a warning, a malformed line in the middle is skipped and reported with its line 
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 from collections.abc import Callable, Iterable, Iterator
@@ -29,6 +28,7 @@ from typing import Any
 from uwbnav.daemon.announce import ready_says, source_says
 from uwbnav.daemon.mapwatch import content_hash, map_files
 from uwbnav.errors import LogFormatError
+from uwbnav.logs.reader import iter_objects
 from uwbnav.records import Record, Say, record_from_dict
 
 log = logging.getLogger(__name__)
@@ -63,39 +63,7 @@ def say_event(s: Say) -> dict[str, Any]:
 
 def iter_lines(path: str | Path, warn: Callable[[str], None]) -> Iterator[tuple[int, dict[str, Any]]]:
     """``(line number, object)`` for every JSON object line; damaged lines are reported to ``warn``."""
-    p = Path(path)
-    try:
-        fh = p.open("r", encoding="utf-8", errors="replace")
-    except FileNotFoundError as e:
-        raise LogFormatError(f"{p}: no such log file") from e
-    except IsADirectoryError as e:
-        raise LogFormatError(f"{p}: is a directory, expected a .jsonl session log") from e
-    except PermissionError as e:
-        raise LogFormatError(f"{p}: permission denied") from e
-    with fh:
-        pending: tuple[int, str] | None = None  # a bad line is held back: it may be the tail
-        for lineno, raw in enumerate(fh, start=1):
-            if pending is not None:
-                warn(f"{p}:{pending[0]}: {pending[1]}; line skipped")
-                pending = None
-            line = raw.strip()
-            if not line:
-                continue
-            try:
-                obj = json.loads(line)
-            except json.JSONDecodeError as e:
-                pending = (lineno, f"not valid JSON ({e.msg})")
-                continue
-            if not isinstance(obj, dict):
-                pending = (lineno, "not a JSON object")
-                continue
-            t = obj.get("t")
-            if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t):
-                pending = (lineno, "time 't' is missing or not a finite number")
-                continue
-            yield lineno, obj
-        if pending is not None:
-            warn(f"{p}:{pending[0]}: last line is cut off or damaged ({pending[1]}); skipped")
+    return iter_objects(path, warn=warn)
 
 
 def replay(

@@ -1,6 +1,6 @@
 """Range and session logs (JSON Lines, CONTRACTS.md): a tolerant reader and the session recorder."""
 
-from uwbnav.logs.reader import LogReport, iter_log, read_log
+from uwbnav.logs.reader import LogReport, iter_log, iter_objects, read_log
 from uwbnav.logs.recorder import SessionRecorder
 
-__all__ = ["LogReport", "SessionRecorder", "iter_log", "read_log"]
+__all__ = ["LogReport", "SessionRecorder", "iter_log", "iter_objects", "read_log"]

@@ -13,6 +13,7 @@ import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from uwbnav.errors import LogFormatError
 from uwbnav.records import Record, record_from_dict
@@ -41,16 +42,21 @@ def _open_text(path: Path):
         raise LogFormatError(f"{path}: permission denied") from e
 
 
-def iter_log(
+def iter_objects(
     path: str | Path,
     *,
     strict: bool = False,
     report: LogReport | None = None,
     warn: Callable[[str], None] | None = None,
-) -> Iterator[Record]:
-    """Yield the records of a log file in file order.
+    convert: Callable[[dict[str, Any]], Any] | None = None,
+) -> Iterator[tuple[int, Any]]:
+    """Yield ``(line number, object)`` for every good line of a JSON Lines log.
 
-    ``warn`` receives one human-readable line per skipped line; ``report`` collects counts.
+    A line is good when it is a JSON object with a finite number ``t`` and, when ``convert`` is
+    given, ``convert(obj)`` does not raise :class:`LogFormatError`; ``convert``'s result is yielded
+    instead of the dict (``None`` results are counted as unknown types and skipped). A damaged
+    line is held back one step: if it turns out to be the last line it is reported as a cut-off
+    tail, otherwise as a skipped line (or raised, with ``strict``).
     """
     p = Path(path)
     rep = report if report is not None else LogReport(str(p))
@@ -70,20 +76,26 @@ def iter_log(
                 ended = raw.endswith("\n")
                 pending = (lineno, f"not valid JSON ({e.msg})" + ("" if ended else " [no newline]"))
                 continue
-            try:
-                rec = record_from_dict(obj)
-            except LogFormatError as e:
-                pending = (lineno, str(e))
+            if not isinstance(obj, dict):
+                pending = (lineno, "not a JSON object")
                 continue
-            if rec is None:
-                kind = str(obj.get("type"))
-                rep.unknown_types[kind] = rep.unknown_types.get(kind, 0) + 1
+            t = obj.get("t")
+            if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t):
+                pending = (lineno, "time 't' is missing or not a finite number")
                 continue
-            if not _finite_time(rec):
-                pending = (lineno, "time 't' is not a finite number")
-                continue
+            item: Any = obj
+            if convert is not None:
+                try:
+                    item = convert(obj)
+                except LogFormatError as e:
+                    pending = (lineno, str(e))
+                    continue
+                if item is None:
+                    kind = str(obj.get("type"))
+                    rep.unknown_types[kind] = rep.unknown_types.get(kind, 0) + 1
+                    continue
             rep.records += 1
-            yield rec
+            yield lineno, item
         if pending is not None:
             lineno, reason = pending
             rep.truncated_tail = True
@@ -93,8 +105,18 @@ def iter_log(
                 warn(msg)
 
 
-def _finite_time(rec: Record) -> bool:
-    return math.isfinite(rec.t)
+def iter_log(
+    path: str | Path,
+    *,
+    strict: bool = False,
+    report: LogReport | None = None,
+    warn: Callable[[str], None] | None = None,
+) -> Iterator[Record]:
+    """Yield the records of a log file in file order (lines of unknown ``type`` are counted, not
+    yielded). ``warn`` receives one human-readable line per skipped line; ``report`` collects counts.
+    """
+    for _, rec in iter_objects(path, strict=strict, report=report, warn=warn, convert=record_from_dict):
+        yield rec
 
 
 def _skip(rep: LogReport, p: Path, lineno: int, reason: str, *, strict: bool, warn) -> None:
