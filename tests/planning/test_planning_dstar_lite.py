@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import gc
 import itertools
 import math
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -11,7 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from uwbnav.errors import MapError
-from uwbnav.planning import DStarLite, OccupancyGrid
+from uwbnav.planning import DStarLite, OccupancyGrid, dstar_lite
 from uwbnav.planning import reference as ref
 from uwbnav.planning.astar import AStar
 
@@ -62,6 +64,18 @@ def scenarios(draw):
 @settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenarios())
 def test_planning_dstar_matches_dijkstra_after_any_changes(case):
+    _run_case(case)
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios())
+def test_planning_dstar_matches_dijkstra_with_array_storage(case):
+    # Big grids keep g/rhs/weights in array('d') and flags in bytearray: same search, other containers.
+    with mock.patch.object(dstar_lite, "LIST_MAX_CELLS", 0):
+        _run_case(case)
+
+
+def _run_case(case) -> None:
     blocked, cost, start, goal, ops, seed = case
     blocked = blocked.copy()
     p = DStarLite(OccupancyGrid.from_array(blocked), start, goal, cost=cost, seed=seed)
@@ -154,3 +168,64 @@ def test_planning_dstar_replan_is_local_on_a_big_grid():
     assert ref.path_cost(blocked, new) == pytest.approx(
         ref.path_cost(blocked, AStar(blocked).plan(path[30], (290, 290))), rel=1e-6
     )
+
+
+def _rooms(size: int, seed: int) -> np.ndarray:
+    """A floor of rooms with doors, so changes cast long shadows with many tied paths."""
+    rng = np.random.default_rng(seed)
+    arr = np.zeros((size, size), dtype=bool)
+    for k in range(12, size - 4, 12):
+        arr[k, :] = True
+        arr[:, k] = True
+    for k in range(12, size - 4, 12):
+        for d in range(0, size, 12):
+            arr[k, min(size - 1, d + int(rng.integers(2, 9)))] = False
+            arr[min(size - 1, d + int(rng.integers(2, 9))), k] = False
+    return arr
+
+
+@pytest.mark.parametrize("storage_max", [dstar_lite.LIST_MAX_CELLS, 0])
+@pytest.mark.parametrize("seed", [0, 2])
+def test_planning_dstar_chain_of_changes_on_a_seeded_floor(storage_max, seed):
+    # The bench's walk: a block moves onto the route, a box appears ahead, the walker drifts,
+    # the block moves back; exact after each step, with leftover queue entries in play.
+    rng = np.random.default_rng(seed)
+    arr = _rooms(90, seed)
+    start, goal = (2, 2), (87, 87)
+    with mock.patch.object(dstar_lite, "LIST_MAX_CELLS", storage_max):
+        p = DStarLite(OccupancyGrid.from_array(arr), start, goal, seed=True)
+        blocked = arr.copy()
+        _check(p, blocked, start, goal, None)
+        for _ in range(6):
+            path = p.plan()
+            if len(path) < 12:
+                break
+            start = path[len(path) // 4]
+            p.move_start(start)
+            _check(p, blocked, start, goal, None)
+            r, c = path[len(path) // 4 + 8]
+            block = {
+                (r + dr, c + dc): True
+                for dr in range(-2, 3)
+                for dc in range(-2, 3)
+                if 0 <= r + dr < 90 and 0 <= c + dc < 90 and (r + dr, c + dc) not in (start, goal)
+            }
+            freed = {cell: False for cell in map(tuple, np.argwhere(blocked & ~arr)) if rng.random() < 0.5}
+            changes = {**freed, **block}
+            p.update_cells(changes)
+            for cell, v in changes.items():
+                blocked[cell] = v
+            _check(p, blocked, start, goal, None)
+            drift = (min(89, start[0] + 5), max(0, start[1] - 5))
+            if not blocked[drift]:
+                start = drift
+                p.move_start(start)
+                _check(p, blocked, start, goal, None)
+
+
+def test_planning_dstar_big_grid_state_is_not_walked_by_the_gc():
+    # A full collection walked the lists of a 1000 x 1000 floor in 33 ms, in the middle of replans.
+    p = DStarLite(OccupancyGrid.from_array(np.zeros((400, 400))), (0, 0), (399, 399))
+    assert len(p.plan()) == 400
+    for state in (p._g, p._rhs, p._q, p._blocked, p._dirty):
+        assert len(gc.get_referents(state)) <= 1  # at most its type, never its 160 000 cells

@@ -5,7 +5,9 @@ Scenario on each grid (the walker's grid: obstacles inflated by the 0.25 m body 
 with the walker a quarter of the way along the route, the replan after a 3 × 3 obstacle appears
 on the path 1 m ahead, after a furniture block moves onto the path, and after the walker drifts
 1 m off the path; cells expanded in each; the same replans by a from-scratch A* for the ratio.
-The floor runs in a fresh subprocess so its peak RSS is the planner's, not the whole bench's.
+The floor runs in a fresh subprocess so its peak RSS is the planner's, not the whole bench's;
+``planner_rss_held_mb`` / ``planner_rss_peak_mb`` are the first planner's own share (RSS it keeps,
+and its peak above the RSS before it was built), ``rss_peak_mb`` the whole process's.
 """
 
 from __future__ import annotations
@@ -68,8 +70,14 @@ def _scenario(layout: Layout, repeats: int) -> dict[str, Any]:
     start, goal = _longest_trip(nav, blocked)
     one_m = round(1.0 / res)
 
-    # The walker is a quarter of the way along; the changes are fixed once from the first plan.
-    p, path0 = _fresh(grid, start, goal)
+    # The walker is a quarter of the way along; the changes are fixed once from the first plan,
+    # which is also the cold one (first seeding in this process) and the one whose memory counts.
+    rss0 = _rss_mb()
+    peak_reset = _reset_peak_rss()
+    t_first, (p, path0) = _ms(lambda: _fresh(grid, start, goal))
+    planner_peak_mb = _status_kb("VmHWM") / 1024 - rss0 if peak_reset else None
+    planner_held_mb = _rss_mb() - rss0
+    _peak_rss_mb()  # fold this peak into the process peak
     walker = path0[len(path0) // 4]
     i_w = path0.index(walker)
     ahead = path0[min(len(path0) - 2, i_w + one_m)]
@@ -145,9 +153,12 @@ def _scenario(layout: Layout, repeats: int) -> dict[str, Any]:
         "path_cells": len(path0),
         "seeded": bool(p.stats["seeded"]),
     }
+    out["initial_first_ms"] = round(t_first, 3)
     for k in ("initial", "move", "obstacle", "furniture", "drift", "chain"):
         out[f"{k}_ms"] = round(med[k], 3)
         out[f"{k}_expanded"] = expanded[k]
+    out["planner_rss_held_mb"] = round(planner_held_mb, 1)
+    out["planner_rss_peak_mb"] = None if planner_peak_mb is None else round(planner_peak_mb, 1)
     out["furniture_cells_changed"] = expanded["furniture_cells_changed"]
     out["rss_peak_before_astar_mb"] = round(hwm_mb, 1)
     for k in ("obstacle", "furniture", "drift"):
@@ -251,8 +262,29 @@ def _rss_mb() -> float:
     return _status_kb("VmRSS") / 1024
 
 
+_peak_seen_mb = 0.0  # the process peak from before the last reset of the kernel's high-water mark
+
+
 def _peak_rss_mb() -> float:
-    return _status_kb("VmHWM") / 1024
+    """Peak RSS of the whole process so far (across resets by :func:`_reset_peak_rss`)."""
+    global _peak_seen_mb
+    _peak_seen_mb = max(_peak_seen_mb, _status_kb("VmHWM") / 1024)
+    return _peak_seen_mb
+
+
+def _reset_peak_rss() -> bool:
+    """Restart the kernel's RSS high-water mark at the current RSS (Linux); False if impossible.
+
+    So the peak of one planner's construction and seeding can be measured on its own.
+    """
+    global _peak_seen_mb
+    before = _peak_rss_mb()
+    try:
+        Path("/proc/self/clear_refs").write_text("5")
+    except OSError:
+        return False
+    _peak_seen_mb = before  # VmHWM restarts here; read it raw for the peak since the reset
+    return True
 
 
 def _status_kb(key: str) -> float:

@@ -23,9 +23,20 @@ cells' multipliers in 1/64 steps. Every sum is an integer held exactly in a floa
 below 2**53), so ties are exact, the heap order is the key order, and ``g == rhs`` is exact.
 
 How it stays fast in CPython: cells are integer ids into a grid padded with a ring of permanent
-obstacles (no bounds checks), state lives in flat preallocated lists, neighbour offsets are
+obstacles (no bounds checks), state lives in flat preallocated containers, neighbour offsets are
 precomputed ints, the open list is a heapq with lazy deletion (an entry is stale when its cell
-has become consistent), and nothing numpy reaches the hot loop.
+has become consistent), and nothing numpy reaches the hot loop. Small grids keep their state in
+lists (the fastest to index); big ones in ``array('d')``/``bytearray``: a third of the memory, and
+nothing for the cyclic garbage collector to walk (a full collection walked the lists of a
+1000 x 1000 floor in 33 ms, and landed in the middle of replans).
+
+Lazy ``rhs`` on the way up. When a cell's ``g`` rises (an under-consistent expansion), every
+predecessor whose ``rhs`` came through it needs ``rhs`` recomputed over its 8 successors; behind a
+new obstacle a cell is hit once per optimal successor (a grid has many ties), most of them before
+it is ever looked at. Such a predecessor is only marked *dirty*: its stored ``rhs`` is a lower
+bound of the true one (successors' ``g`` only rose since, or a lower value was offered and taken
+exactly), so the key it is queued with is a lower bound too, and ``rhs`` is recomputed once, when
+the cell is popped. The start is never left dirty (the stop test reads its ``rhs``).
 
 Large maps are seeded: one backward Dijkstra over the whole grid by scipy gives ``g = rhs`` =
 the true cost-to-goal for every cell, which is a valid, fully consistent D* Lite state, so the
@@ -37,7 +48,8 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
-from collections.abc import Mapping
+from array import array
+from collections.abc import Mapping, MutableSequence
 
 import numpy as np
 
@@ -60,6 +72,13 @@ _HK = (DIAGONAL - STRAIGHT) * 2 * WEIGHT_STEP  # ... plus HK per cell of the sho
 #: compiled full search (~0.3 µs a cell) beats the pure-Python goal-directed one from a few
 #: thousand cells on, and a fully consistent start state makes every later drift free.
 SEED_MIN_CELLS = 2_000
+#: Padded grids up to this many cells keep their state in lists (indexing a list is 2-3x faster
+#: than an ``array``); bigger ones use ``array('d')`` and ``bytearray`` (8 instead of 32 bytes a
+#: cell for ``g``, and invisible to the garbage collector). 2**17 = a 360 x 360 grid.
+LIST_MAX_CELLS = 1 << 17
+
+Floats = MutableSequence[float]
+Flags = MutableSequence[int]
 
 
 class DStarLite:
@@ -91,23 +110,26 @@ class DStarLite:
         w = cols + 2
         self._w = w
         n = (rows + 2) * w
+        self._n = n
+        self._small = n <= LIST_MAX_CELLS
         padded = np.ones((rows + 2, cols + 2), dtype=np.uint8)
         padded[1:-1, 1:-1] = grid.blocked
-        self._blocked = bytearray(padded.tobytes())
-        # Per-cell weights q (multiplier * 64); a step a→b costs length * (q[a] + q[b]).
-        if cost is None:
-            self._q: list[float] = [_UNIT_W] * n
-            self._uniform = True
-        else:
-            self._q = _weights(cost, rows, cols)
-            self._uniform = False
-        self._n = n
+        self._blocked: Flags = padded.ravel().tolist() if self._small else bytearray(padded.tobytes())
+        del padded
+        # Per-cell weights q (multiplier * 64); a step a→b costs length * (q[a] + q[b]). Without a
+        # cost map they are made on first use, after the seeding (its memory peak) is over.
+        self._q: Floats | None = None
+        self._uniform = cost is None
+        if cost is not None:
+            self._q = self._weights(cost)
         self._start = self._id(start, "start")
         self._goal = self._id(goal, "goal")
         self._last = self._start
         self._km = 0.0
-        self._g: list[float] = [INF] * n
-        self._rhs: list[float] = [INF] * n
+        # g, rhs and the dirty flags exist from the first plan() on (see _initialise).
+        self._g: Floats = []
+        self._rhs: Floats = []
+        self._dirty: Flags = []
         self._heap: list[tuple[float, float, int]] = []
         self._initialised = False
         self._seed = seed
@@ -150,16 +172,16 @@ class DStarLite:
         self.stats["last_seeded"] = 0
         if not self._initialised:
             self._initialise()
-        if self._start != self._last:
-            self._km += self._h(self._last, self._start)
-            self._last = self._start
+        self._catch_up_start()
+        if self._dirty[self._start]:
+            self._refresh(self._start)
         self._compute_shortest_path()
         self.stats["last_expanded"] = int(self.stats["expanded"]) - before
         return self._extract_path()
 
     def update_cells(self, changes: Mapping[Cell, bool]) -> int:
         """Apply obstacle changes (``True`` = now blocked); returns how many cells really changed."""
-        q = self._q
+        q = self._ensure_q()
         out: dict[int, tuple[int, float]] = {}
         for cell, now_blocked in changes.items():
             i = self._id(cell, "cell")
@@ -186,7 +208,10 @@ class DStarLite:
         Exact for the start after ``plan()``; for other cells it is the current estimate.
         """
         i = self._start if cell is None else self._id(cell, "cell")
-        g, r = self._g[i], self._rhs[i]
+        if not self._initialised:
+            return INF
+        g = self._g[i]
+        r = self._min_succ(i) if self._dirty[i] else self._rhs[i]
         return (r if r < g else g) / CELL
 
     def path_cost(self, path: list[Cell]) -> float:
@@ -213,177 +238,233 @@ class DStarLite:
         dc = abs(ac - bc)
         return dc * _HS + dr * _HK if dr < dc else dr * _HS + dc * _HK
 
+    def _floats(self, value: float) -> Floats:
+        """A new per-cell float container filled with ``value`` (list or ``array('d')``)."""
+        if self._small:
+            return [value] * self._n
+        return array("d", [value]) * self._n
+
+    def _flags(self) -> Flags:
+        return [0] * self._n if self._small else bytearray(self._n)
+
+    def _weights(self, cost: np.ndarray) -> Floats:
+        rows, cols = self._rows, self._cols
+        arr = np.asarray(cost, dtype=np.float64)
+        if arr.shape != (rows, cols):
+            raise ValueError(f"cost array has shape {arr.shape}, the grid is {(rows, cols)}")
+        if not np.all(np.isfinite(arr)) or np.any(arr < 1.0):
+            raise ValueError("cost multipliers must be finite and ≥ 1")
+        padded = np.full((rows + 2, cols + 2), float(WEIGHT_STEP))
+        padded[1:-1, 1:-1] = np.round(arr * WEIGHT_STEP)
+        if not self._small:
+            q = self._floats(_UNIT_W)
+            np.frombuffer(q, dtype=np.float64)[:] = padded.ravel()  # type: ignore[call-overload]
+            return q
+        # Share one float object per distinct value: maps have few distinct multipliers.
+        values, inverse = np.unique(padded.ravel(), return_inverse=True)
+        vals = values.tolist()
+        return [vals[i] for i in inverse.tolist()]
+
+    def _ensure_q(self) -> Floats:
+        if self._q is None:
+            self._q = self._floats(_UNIT_W)
+        return self._q
+
     def _step_cost(self, a: int, b: int) -> float:
         blocked = self._blocked
+        q = self._ensure_q()
         if blocked[a] or blocked[b]:
             return INF
         d = b - a
         w = self._w
         if d in (1, -1, w, -w):
-            return STRAIGHT * (self._q[a] + self._q[b])
+            return STRAIGHT * (q[a] + q[b])
         if d in (w + 1, w - 1, -w + 1, -w - 1):
             dr = w if d > 0 else -w
             if blocked[a + dr] or blocked[a + d - dr]:
                 return INF
-            return DIAGONAL * (self._q[a] + self._q[b])
+            return DIAGONAL * (q[a] + q[b])
         return INF
+
+    def _catch_up_start(self) -> None:
+        # km grows by the heuristic distance walked instead of re-keying the queue.
+        if self._start != self._last:
+            self._km += self._h(self._last, self._start)
+            self._last = self._start
+
+    def _push(self, s: int) -> None:
+        """Queue ``s`` with its current key if it is inconsistent."""
+        gs = self._g[s]
+        rs = self._rhs[s]
+        if gs != rs:
+            m = rs if rs < gs else gs
+            heapq.heappush(self._heap, (m + self._h(self._start, s) + self._km, m, s))
+
+    def _refresh(self, s: int) -> None:
+        """Make a dirty cell's ``rhs`` exact again and queue it if it is inconsistent."""
+        self._dirty[s] = 0
+        if s != self._goal:
+            self._rhs[s] = self._min_succ(s)
+        self._push(s)
 
     def _initialise(self) -> None:
         self._initialised = True
         seed = self._seed
         if seed is None:
-            seed = (len(self._blocked) - sum(self._blocked)) > SEED_MIN_CELLS
+            seed = (self._n - sum(self._blocked)) > SEED_MIN_CELLS
         if seed:
             self._seed_with_dijkstra()
-            return
-        goal = self._goal
-        self._rhs[goal] = 0.0
-        # Queued even when blocked: it must settle (g = 0) if it is freed later.
-        self._heap.append((self._h(self._start, goal), 0.0, goal))
+        else:
+            self._g = self._floats(INF)
+            self._rhs = self._floats(INF)
+            goal = self._goal
+            self._rhs[goal] = 0.0
+            # Queued even when blocked: it must settle (g = 0) if it is freed later.
+            self._heap.append((self._h(self._start, goal), 0.0, goal))
+        self._dirty = self._flags()
+        self._ensure_q()
 
     def _seed_with_dijkstra(self) -> None:
-        from scipy.sparse.csgraph import dijkstra
-
         goal = self._goal
         self.stats["seeded"] = True
         self._heap = []
         self._km = 0.0
         self._last = self._start
         if self._blocked[goal]:
-            self._g = [INF] * self._n
-            self._rhs = [INF] * self._n
+            self._g = self._floats(INF)
+            self._rhs = self._floats(INF)
             self._g[goal] = self._rhs[goal] = 0.0
             return
-        graph = self._csr_graph()
-        dist = dijkstra(graph, directed=False, indices=goal)
-        del graph
-        settled = int(np.isfinite(dist).sum())
-        self.stats["seeded_cells"] = self.stats["last_seeded"] = settled
-        g = dist.tolist()
+        dist = self._seed_distances()
+        self.stats["seeded_cells"] = self.stats["last_seeded"] = int(np.isfinite(dist).sum())
+        dist[goal] = 0.0
+        if self._small:
+            g: Floats = dist.tolist()
+        else:
+            g = self._floats(0.0)
+            np.frombuffer(g, dtype=np.float64)[:] = dist  # type: ignore[call-overload]
         del dist
-        g[goal] = 0.0
         self._g = g
-        self._rhs = list(g)
+        self._rhs = g[:]
 
-    def _csr_graph(self) -> object:
-        """The grid graph as a CSR matrix, one entry per undirected edge (built without COO)."""
+    def _seed_distances(self) -> np.ndarray:
+        """Exact cost-to-goal of every cell by one scipy Dijkstra (``inf`` where unreachable).
+
+        The CSR graph has one entry per undirected edge, written straight into its final int32 /
+        float64 arrays one direction at a time, so the only big temporaries are a few per-cell
+        masks; scipy adds its transposed copy and the distance array.
+        """
         from scipy.sparse import csr_matrix
+        from scipy.sparse.csgraph import dijkstra
 
         n = self._n
         w = self._w
-        free = np.frombuffer(self._blocked, dtype=np.uint8) == 0
-        m = n - w - 1  # sources whose forward neighbours all lie inside the array
-
-        def at(k: int) -> np.ndarray:  # free[u + k] for u in [0, m)
-            if k >= 0:
-                return free[k : k + m]
-            return np.concatenate((np.zeros(-k, dtype=bool), free[: m + k]))
-
-        base = free[:m]
-        # Forward neighbours in increasing offset order, so every CSR row comes out sorted.
-        offs = (1, w - 1, w, w + 1)
-        lengths = (STRAIGHT, DIAGONAL, STRAIGHT, DIAGONAL)
-        mask = np.zeros((n, 4), dtype=bool)
-        mask[:m, 0] = base & at(1)
-        mask[:m, 1] = base & at(w - 1) & at(-1) & at(w)
-        mask[:m, 2] = base & at(w)
-        mask[:m, 3] = base & at(w + 1) & at(1) & at(w)
-        indptr = np.zeros(n + 1, dtype=np.int32)
-        np.cumsum(mask.sum(axis=1, dtype=np.int32), out=indptr[1:])
-        nb = np.arange(n, dtype=np.int32)[:, None] + np.array(offs, dtype=np.int32)
-        indices = nb[mask]
-        del nb
-        if self._uniform:
-            data = np.broadcast_to(np.array(lengths) * (2 * _UNIT_W), (n, 4))[mask]
+        free = np.zeros(n + 1, dtype=bool)  # one spare cell so every shifted slice fits
+        if self._small:
+            free[:n] = np.asarray(self._blocked, dtype=np.uint8) == 0
         else:
+            free[:n] = np.frombuffer(self._blocked, dtype=np.uint8) == 0  # type: ignore[call-overload]
+        # Sources: the interior rows; all of their neighbours lie inside [0, n].
+        lo, hi = w, n - w
+
+        def at(k: int) -> np.ndarray:  # free[u + k] for u in [lo, hi)
+            return free[lo + k : hi + k]
+
+        base = at(0)
+        # Forward neighbours in increasing offset order, so every CSR row comes out sorted.
+        forward = (
+            (1, STRAIGHT, base & at(1)),
+            (w - 1, DIAGONAL, base & at(w - 1) & at(-1) & at(w)),
+            (w, STRAIGHT, base & at(w)),
+            (w + 1, DIAGONAL, base & at(w + 1) & at(1) & at(w)),
+        )
+        del base
+        counts = np.zeros(n, dtype=np.int32)
+        for _, _, mask in forward:
+            counts[lo:hi] += mask
+        indptr = np.zeros(n + 1, dtype=np.int32)
+        np.cumsum(counts, out=indptr[1:])
+        del counts
+        nnz = int(indptr[-1])
+        indices = np.empty(nnz, dtype=np.int32)
+        data = np.empty(nnz, dtype=np.float64)
+        fill = indptr[lo:hi].copy()  # next free slot of each source row
+        q = None
+        if not self._uniform:
             q = np.asarray(self._q, dtype=np.float64)
-            cost = np.zeros((n, 4))
-            for k, (off, length) in enumerate(zip(offs, lengths, strict=True)):
-                cost[:m, k] = length * (q[:m] + q[off : off + m])
-            data = cost[mask]
-            del cost, q
-        return csr_matrix((data, indices, indptr), shape=(n, n))
+        for off, length, mask in forward:
+            rows = np.flatnonzero(mask).astype(np.int32)
+            pos = fill[rows]
+            indices[pos] = rows + (lo + off)
+            if q is None:
+                data[pos] = length * (2 * _UNIT_W)
+            else:
+                data[pos] = length * (q[rows + lo] + q[rows + (lo + off)])
+            fill[rows] += 1
+            del rows, pos
+        del fill, forward, q
+        graph = csr_matrix((data, indices, indptr), shape=(n, n))
+        del data, indices, indptr
+        dist = dijkstra(graph, directed=False, indices=self._goal)
+        del graph
+        return np.asarray(dist, dtype=np.float64)
 
     def _apply(self, changes: dict[int, tuple[int, float]]) -> int:
-        """Change cells one at a time, repairing rhs the way the optimized D* Lite does.
+        """Change cells, then make ``rhs`` exact on every cell whose out-edges may have changed.
 
-        For every edge whose cost changed: a cheaper edge can only lower ``rhs`` of its tail
-        (one comparison); a dearer or removed one forces a recomputation only if ``rhs`` of the
-        tail came through it. Recomputations run once, after the whole batch.
+        An edge's cost depends on its two cells and, for a diagonal, its two corner cells, so the
+        tails of all changed edges lie in the 8-neighbourhood of the changed cells. Recomputing
+        ``rhs`` there outright (one unrolled min over 8 successors each) is cheaper in CPython
+        than sorting out, edge by edge, which of the 12 edges around a cell got dearer and
+        whether ``rhs`` came through it, and it leaves no cell dirty.
         """
         blocked = self._blocked
-        q = self._q
+        q = self._ensure_q()
         todo = [(i, b, qi) for i, (b, qi) in changes.items() if blocked[i] != b or q[i] != qi]
         if not todo:
             return 0
         self._uniform = self._uniform and all(qi == _UNIT_W for _, _, qi in todo)
-        if not self._initialised:
-            for i, b, qi in todo:
-                blocked[i] = b
-                q[i] = qi
-            return len(todo)
-        if self._start != self._last:
-            self._km += self._h(self._last, self._start)
-            self._last = self._start
-        g = self._g
-        rhs = self._rhs
-        goal = self._goal
-        recompute: set[int] = set()
-        touched: set[int] = set()
         for i, b, qi in todo:
-            edges = self._edges_around(i)
-            old = [
-                INF
-                if blocked[s] or blocked[t] or (ca and (blocked[ca] or blocked[cb]))
-                else length * (q[s] + q[t])
-                for s, t, length, ca, cb in edges
-            ]
             blocked[i] = b
             q[i] = qi
-            for (s, t, length, ca, cb), c_old in zip(edges, old, strict=True):
-                if blocked[s] or blocked[t] or (ca and (blocked[ca] or blocked[cb])):
-                    c_new = INF
-                else:
-                    c_new = length * (q[s] + q[t])
-                if c_new == c_old:
-                    continue
-                for a, z in ((s, t), (t, s)):
-                    if a == goal:
-                        continue
-                    if c_new < c_old:
-                        cand = c_new + g[z]
-                        if cand < rhs[a]:
-                            rhs[a] = cand
-                            touched.add(a)
-                    elif rhs[a] == c_old + g[z]:
-                        recompute.add(a)
-        for a in recompute:
-            rhs[a] = self._min_succ(a)
-        for a in touched | recompute:
-            self._update_vertex(a)
+        if not self._initialised:
+            return len(todo)
+        self._catch_up_start()
+        w = self._w
+        around = (0, 1, -1, w, -w, w + 1, w - 1, -w + 1, -w - 1)
+        affected = {i + d for i, _, _ in todo for d in around}
+        affected.discard(self._goal)
+        g = self._g
+        rhs = self._rhs
+        dirty = self._dirty
+        heap = self._heap
+        heappush = heapq.heappush
+        min_succ = self._min_succ
+        km = self._km
+        sr, sc = divmod(self._start, w)
+        hs = _HS
+        hk = _HK
+        for s in affected:
+            dirty[s] = 0
+            rhs[s] = rs = min_succ(s)
+            gs = g[s]
+            if gs == rs:
+                continue
+            m = rs if rs < gs else gs
+            r, c = divmod(s, w)
+            dr = r - sr if r > sr else sr - r
+            dc = c - sc if c > sc else sc - c
+            heappush(heap, (m + (dc * hs + dr * hk if dr < dc else dr * hs + dc * hk) + km, m, s))
         return len(todo)
 
-    def _edges_around(self, i: int) -> list[tuple[int, int, float, int, int]]:
-        """Edges whose cost depends on cell ``i``: its own 8 and the 4 diagonals past its corners.
-
-        Each as ``(a, b, length, corner, corner)``; straight edges have corners 0 (none).
-        """
-        w = self._w
-        n, e, s, west = i + w, i + 1, i - w, i - 1
-        st, dg = STRAIGHT, DIAGONAL
-        return [
-            (i, n, st, 0, 0), (i, e, st, 0, 0), (i, s, st, 0, 0), (i, west, st, 0, 0),
-            (i, n + 1, dg, n, e), (i, n - 1, dg, n, west), (i, s + 1, dg, s, e), (i, s - 1, dg, s, west),
-            (n, e, dg, i, n + 1), (e, s, dg, i, s + 1), (s, west, dg, i, s - 1), (west, n, dg, i, n - 1),
-        ]  # fmt: skip
-
     def _min_succ(self, s: int) -> float:
-        """``min over successors s' of c(s, s') + g(s')``, unrolled (it is the costliest inner call)."""
+        """``min over successors s' of c(s, s') + g(s')``, unrolled; ``inf`` for a blocked cell."""
         blocked = self._blocked
         if blocked[s]:
             return INF
         g = self._g
         q = self._q
+        assert q is not None
         w = self._w
         qs = q[s]
         n = s + w
@@ -435,24 +516,18 @@ class DStarLite:
                     best = v
         return best
 
-    def _update_vertex(self, s: int) -> None:
-        gs = self._g[s]
-        rs = self._rhs[s]
-        if gs != rs:  # consistent cells leave their stale queue entries to be skipped
-            m = rs if rs < gs else gs
-            heapq.heappush(self._heap, (m + self._h(self._start, s) + self._km, m, s))
-
     def _compute_shortest_path(self) -> None:
         # Everything the loop touches is a local: attribute lookups cost as much as the work.
         g = self._g
         rhs = self._rhs
+        dirty = self._dirty
         heap = self._heap
         blocked = self._blocked
         q = self._q
+        assert q is not None
         uniform = self._uniform
         heappush = heapq.heappush
         heappop = heapq.heappop
-        min_succ = self._min_succ
         start = self._start
         goal = self._goal
         km = self._km
@@ -462,19 +537,68 @@ class DStarLite:
         diag = self._diag
         hs = _HS
         hk = _HK
+        cst = STRAIGHT
+        cdg = DIAGONAL
         c_s = STRAIGHT * 2 * _UNIT_W
         c_d = DIAGONAL * 2 * _UNIT_W
         expanded = 0
         while heap:
             top = heap[0]
             gs = g[start]
-            rs = rhs[start]
-            ms = rs if rs < gs else gs
-            if gs == rs and top >= (ms + km, ms):
-                break
+            if gs == rhs[start]:  # the start is never dirty
+                ks = gs + km
+                t1 = top[0]
+                if t1 > ks or (t1 == ks and top[1] >= gs):
+                    break
             k1, k2, u = heappop(heap)
             gu = g[u]
-            ru = rhs[u]
+            if dirty[u]:
+                # Its rhs is a lower bound: recompute it now (min_succ, unrolled inline).
+                dirty[u] = 0
+                ru = INF
+                if not blocked[u]:
+                    qu = q[u]
+                    n = u + w
+                    so = u - w
+                    e = u + 1
+                    wst = u - 1
+                    bn = blocked[n]
+                    be = blocked[e]
+                    bs = blocked[so]
+                    bw = blocked[wst]
+                    if not bn:
+                        ru = g[n] + cst * (qu + q[n])
+                    if not be:
+                        v = g[e] + cst * (qu + q[e])
+                        if v < ru:
+                            ru = v
+                    if not bs:
+                        v = g[so] + cst * (qu + q[so])
+                        if v < ru:
+                            ru = v
+                    if not bw:
+                        v = g[wst] + cst * (qu + q[wst])
+                        if v < ru:
+                            ru = v
+                    if not (bn or be) and not blocked[n + 1]:
+                        v = g[n + 1] + cdg * (qu + q[n + 1])
+                        if v < ru:
+                            ru = v
+                    if not (bn or bw) and not blocked[n - 1]:
+                        v = g[n - 1] + cdg * (qu + q[n - 1])
+                        if v < ru:
+                            ru = v
+                    if not (bs or be) and not blocked[so + 1]:
+                        v = g[so + 1] + cdg * (qu + q[so + 1])
+                        if v < ru:
+                            ru = v
+                    if not (bs or bw) and not blocked[so - 1]:
+                        v = g[so - 1] + cdg * (qu + q[so - 1])
+                        if v < ru:
+                            ru = v
+                rhs[u] = ru
+            else:
+                ru = rhs[u]
             if gu == ru:
                 continue  # stale entry: the cell became consistent after it was queued
             m = ru if ru < gu else gu
@@ -487,7 +611,8 @@ class DStarLite:
                 continue
             expanded += 1
             if gu > ru:
-                # Over-consistent: settle g and offer it to every predecessor.
+                # Over-consistent: settle g and offer it to every predecessor. A predecessor
+                # whose g is at or below the offer keeps its key (and its queue entry).
                 g[u] = ru
                 if blocked[u]:
                     continue
@@ -499,98 +624,116 @@ class DStarLite:
                         if blocked[s] or cs >= rhs[s]:
                             continue
                         rhs[s] = cs
+                        dirty[s] = 0  # a lower bound undercut is exact (see the module doc)
                         gs = g[s]
-                        if gs == cs:
+                        if gs <= cs:
                             continue
-                        m = cs if cs < gs else gs
                         r, c = divmod(s, w)
                         dr = r - sr if r > sr else sr - r
                         dc = c - sc if c > sc else sc - c
-                        heappush(heap, (m + (dc * hs + dr * hk if dr < dc else dr * hs + dc * hk) + km, m, s))
+                        heappush(
+                            heap, (cs + (dc * hs + dr * hk if dr < dc else dr * hs + dc * hk) + km, cs, s)
+                        )
                     for off, a, b in diag:
                         s = u + off
                         if blocked[s] or cd >= rhs[s] or blocked[u + a] or blocked[u + b]:
                             continue
                         rhs[s] = cd
+                        dirty[s] = 0
                         gs = g[s]
-                        if gs == cd:
+                        if gs <= cd:
                             continue
-                        m = cd if cd < gs else gs
                         r, c = divmod(s, w)
                         dr = r - sr if r > sr else sr - r
                         dc = c - sc if c > sc else sc - c
-                        heappush(heap, (m + (dc * hs + dr * hk if dr < dc else dr * hs + dc * hk) + km, m, s))
+                        heappush(
+                            heap, (cd + (dc * hs + dr * hk if dr < dc else dr * hs + dc * hk) + km, cd, s)
+                        )
                 else:
                     qu = q[u]
                     for off in straight:
                         s = u + off
                         if blocked[s]:
                             continue
-                        cand = ru + STRAIGHT * (qu + q[s])
+                        cand = ru + cst * (qu + q[s])
                         if cand >= rhs[s]:
                             continue
                         rhs[s] = cand
+                        dirty[s] = 0
                         gs = g[s]
-                        if gs == cand:
+                        if gs <= cand:
                             continue
-                        m = cand if cand < gs else gs
                         r, c = divmod(s, w)
                         dr = r - sr if r > sr else sr - r
                         dc = c - sc if c > sc else sc - c
-                        heappush(heap, (m + (dc * hs + dr * hk if dr < dc else dr * hs + dc * hk) + km, m, s))
+                        heappush(
+                            heap, (cand + (dc * hs + dr * hk if dr < dc else dr * hs + dc * hk) + km, cand, s)
+                        )
                     for off, a, b in diag:
                         s = u + off
                         if blocked[s] or blocked[u + a] or blocked[u + b]:
                             continue
-                        cand = ru + DIAGONAL * (qu + q[s])
+                        cand = ru + cdg * (qu + q[s])
                         if cand >= rhs[s]:
                             continue
                         rhs[s] = cand
+                        dirty[s] = 0
                         gs = g[s]
-                        if gs == cand:
+                        if gs <= cand:
                             continue
-                        m = cand if cand < gs else gs
                         r, c = divmod(s, w)
                         dr = r - sr if r > sr else sr - r
                         dc = c - sc if c > sc else sc - c
-                        heappush(heap, (m + (dc * hs + dr * hk if dr < dc else dr * hs + dc * hk) + km, m, s))
+                        heappush(
+                            heap, (cand + (dc * hs + dr * hk if dr < dc else dr * hs + dc * hk) + km, cand, s)
+                        )
             else:
-                # Under-consistent: forget g; predecessors whose rhs came through u recompute it.
+                # Under-consistent: forget g. A predecessor whose rhs came through u is marked
+                # dirty instead of recomputed; queued (with its unchanged key) only if it looked
+                # consistent, since an inconsistent cell already has an entry no later than that.
                 g[u] = INF
                 if not blocked[u]:
                     qu = q[u]
                     for off in straight:
                         s = u + off
-                        if blocked[s] or s == goal or rhs[s] != gu + STRAIGHT * (qu + q[s]):
+                        if blocked[s] or dirty[s] or s == goal:
                             continue
-                        rhs[s] = rs = min_succ(s)
-                        gs = g[s]
-                        if gs == rs:
+                        rs = rhs[s]
+                        if rs != gu + (c_s if uniform else cst * (qu + q[s])):
                             continue
-                        m = rs if rs < gs else gs
-                        r, c = divmod(s, w)
-                        dr = r - sr if r > sr else sr - r
-                        dc = c - sc if c > sc else sc - c
-                        heappush(heap, (m + (dc * hs + dr * hk if dr < dc else dr * hs + dc * hk) + km, m, s))
+                        if s == start:
+                            self._refresh(s)
+                            continue
+                        dirty[s] = 1
+                        if g[s] == rs:
+                            r, c = divmod(s, w)
+                            dr = r - sr if r > sr else sr - r
+                            dc = c - sc if c > sc else sc - c
+                            heappush(
+                                heap, (rs + (dc * hs + dr * hk if dr < dc else dr * hs + dc * hk) + km, rs, s)
+                            )
                     for off, a, b in diag:
                         s = u + off
+                        if blocked[s] or dirty[s] or s == goal:
+                            continue
+                        rs = rhs[s]
                         if (
-                            blocked[s]
-                            or s == goal
+                            rs != gu + (c_d if uniform else cdg * (qu + q[s]))
                             or blocked[u + a]
                             or blocked[u + b]
-                            or rhs[s] != gu + DIAGONAL * (qu + q[s])
                         ):
                             continue
-                        rhs[s] = rs = min_succ(s)
-                        gs = g[s]
-                        if gs == rs:
+                        if s == start:
+                            self._refresh(s)
                             continue
-                        m = rs if rs < gs else gs
-                        r, c = divmod(s, w)
-                        dr = r - sr if r > sr else sr - r
-                        dc = c - sc if c > sc else sc - c
-                        heappush(heap, (m + (dc * hs + dr * hk if dr < dc else dr * hs + dc * hk) + km, m, s))
+                        dirty[s] = 1
+                        if g[s] == rs:
+                            r, c = divmod(s, w)
+                            dr = r - sr if r > sr else sr - r
+                            dc = c - sc if c > sc else sc - c
+                            heappush(
+                                heap, (rs + (dc * hs + dr * hk if dr < dc else dr * hs + dc * hk) + km, rs, s)
+                            )
                 if ru < INF:
                     # u itself is now inconsistent the other way round (g = inf > rhs).
                     dr = ur - sr if ur > sr else sr - ur
@@ -610,11 +753,13 @@ class DStarLite:
             return []
         g = self._g
         q = self._q
+        assert q is not None
         w = self._w
-        steps = self._steps
+        cst = STRAIGHT
+        cdg = DIAGONAL
         path = [start]
         u = start
-        prev = steps[0]
+        prev = 0  # offset of the previous step; it is tried first so ties keep walking straight
         # g falls by at least one step's cost per step, so a longer walk means a broken state.
         for _ in range(self._n):
             if u == goal:
@@ -624,35 +769,71 @@ class DStarLite:
                     out.append((r - 1, c - 1))
                 return out
             qu = q[u]
-            # The previous direction goes first so that ties keep walking straight.
+            n = u + w
+            so = u - w
+            e = u + 1
+            wst = u - 1
+            bn = blocked[n]
+            be = blocked[e]
+            bs = blocked[so]
+            bw = blocked[wst]
             best = INF
-            best_step = prev
-            for step in (prev, *steps):
-                off, length, a, b = step
-                s = u + off
-                if blocked[s] or (a and (blocked[u + a] or blocked[u + b])):
-                    continue
-                v = g[s] + length * (qu + q[s])
+            step = 0
+            if prev:
+                t = u + prev
+                if not blocked[t]:
+                    if prev in (1, -1, w, -w):
+                        best = g[t] + cst * (qu + q[t])
+                        step = prev
+                    elif (
+                        not blocked[u + (w if prev > 0 else -w)] and not blocked[t - (w if prev > 0 else -w)]
+                    ):
+                        best = g[t] + cdg * (qu + q[t])
+                        step = prev
+            # Then E, W, N, S and the diagonals, in the order of self._steps.
+            if not be:
+                v = g[e] + cst * (qu + q[e])
                 if v < best:
                     best = v
-                    best_step = step
+                    step = 1
+            if not bw:
+                v = g[wst] + cst * (qu + q[wst])
+                if v < best:
+                    best = v
+                    step = -1
+            if not bn:
+                v = g[n] + cst * (qu + q[n])
+                if v < best:
+                    best = v
+                    step = w
+            if not bs:
+                v = g[so] + cst * (qu + q[so])
+                if v < best:
+                    best = v
+                    step = -w
+            if not (bn or be) and not blocked[n + 1]:
+                v = g[n + 1] + cdg * (qu + q[n + 1])
+                if v < best:
+                    best = v
+                    step = w + 1
+            if not (bn or bw) and not blocked[n - 1]:
+                v = g[n - 1] + cdg * (qu + q[n - 1])
+                if v < best:
+                    best = v
+                    step = w - 1
+            if not (bs or be) and not blocked[so + 1]:
+                v = g[so + 1] + cdg * (qu + q[so + 1])
+                if v < best:
+                    best = v
+                    step = -w + 1
+            if not (bs or bw) and not blocked[so - 1]:
+                v = g[so - 1] + cdg * (qu + q[so - 1])
+                if v < best:
+                    best = v
+                    step = -w - 1
             if not best < INF:
                 return []
-            u += best_step[0]
+            u += step
             path.append(u)
-            prev = best_step
+            prev = step
         return []
-
-
-def _weights(cost: np.ndarray, rows: int, cols: int) -> list[float]:
-    arr = np.asarray(cost, dtype=np.float64)
-    if arr.shape != (rows, cols):
-        raise ValueError(f"cost array has shape {arr.shape}, the grid is {(rows, cols)}")
-    if not np.all(np.isfinite(arr)) or np.any(arr < 1.0):
-        raise ValueError("cost multipliers must be finite and ≥ 1")
-    padded = np.full((rows + 2, cols + 2), float(WEIGHT_STEP))
-    padded[1:-1, 1:-1] = np.round(arr * WEIGHT_STEP)
-    # Share one float object per distinct value: maps have few distinct multipliers.
-    values, inverse = np.unique(padded.ravel(), return_inverse=True)
-    vals = values.tolist()
-    return [vals[i] for i in inverse.tolist()]
