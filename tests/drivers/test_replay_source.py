@@ -1,6 +1,5 @@
 import json
 import logging
-import time
 
 import pytest
 
@@ -40,12 +39,46 @@ async def test_kinds_filter(tmp_path):
     assert [r.anchor for r in recs] == ["A1", "A2"]
 
 
+class FakeTime:
+    """A clock and a sleep that advances it, so pacing is checked without wall-clock timing."""
+
+    def __init__(self, overshoot_s=0.0):
+        self.now = 100.0
+        self.overshoot_s = overshoot_s
+        self.sleeps = []
+
+    def clock(self):
+        return self.now
+
+    async def sleep(self, s):
+        self.sleeps.append(s)
+        self.now += s + self.overshoot_s
+
+
 async def test_speed_factor_keeps_recorded_gaps(tmp_path):
-    t0 = time.monotonic()
-    recs = [r async for r in LogReplaySource(_log(tmp_path, LINES), speed=2.0)]
-    elapsed = time.monotonic() - t0
-    assert len(recs) == 4
-    assert elapsed >= 0.3 / 2.0 * 0.9  # recorded span 0.3 s at twice the speed
+    ft = FakeTime()
+    seen = []
+    async for r in LogReplaySource(_log(tmp_path, LINES), speed=2.0, clock=ft.clock, sleep=ft.sleep):
+        seen.append((r.t, ft.now))
+    assert [round(now - 100.0, 6) for _, now in seen] == [0.0, 0.05, 0.1, 0.15]  # half the recorded gaps
+
+
+async def test_recorded_speed_does_not_drift_when_sleeps_overshoot(tmp_path):
+    lines = [{"t": 0.1 * k, "anchor": "A1", "range_m": 3.0} for k in range(50)]
+    ft = FakeTime(overshoot_s=0.004)  # every sleep wakes 4 ms late
+    recs = [
+        r async for r in LogReplaySource(_log(tmp_path, lines), speed=1.0, clock=ft.clock, sleep=ft.sleep)
+    ]
+    assert len(recs) == 50
+    assert ft.now - 100.0 == pytest.approx(4.9, abs=0.005)  # 49 gaps of 0.1 s, not 49 × 0.104 s
+
+
+async def test_as_fast_as_possible_never_sleeps_for_real(tmp_path):
+    ft = FakeTime()
+    recs = [
+        r async for r in LogReplaySource(_log(tmp_path, LINES), speed=None, clock=ft.clock, sleep=ft.sleep)
+    ]
+    assert len(recs) == 4 and all(s == 0 for s in ft.sleeps)
 
 
 async def test_recorded_data_replays(data_dir):

@@ -57,6 +57,9 @@ def test_locate_skips_garbage_lines_with_a_warning(data_dir, tmp_path):
     assert p.returncode == 0, p.stderr
     assert ":6: not valid JSON" in p.stderr
     assert p.stdout.count("\n") >= 8
+    first = json.loads((d / "truth.jsonl").read_text().splitlines()[0])
+    valid = [f for f in map(json.loads, p.stdout.splitlines()) if f["valid"]]
+    assert valid and all(abs(f["x"] - first["x"]) < 0.3 and abs(f["y"] - first["y"]) < 0.3 for f in valid)
 
 
 def test_locate_bad_files_exit_2_with_one_line(data_dir, tmp_path, capsys):
@@ -125,3 +128,42 @@ def test_calibrate_without_height_is_bad_usage(data_dir, tmp_path, capsys):
         ]
     )
     assert rc == 2 and "--tag-height" in capsys.readouterr().err
+
+
+def test_locate_names_unknown_anchor_ids_and_refuses_a_log_of_only_unknown_ones(
+    data_dir, tmp_path, capsys, caplog
+):
+    d = data_dir / STATIC
+    lines = (d / "ranges.jsonl").read_text().splitlines()[:60]
+    some = tmp_path / "some.jsonl"
+    some.write_text("\n".join(x.replace('"A0"', '"B0"') for x in lines) + "\n")
+    assert main(["locate", "--anchors", str(d / "anchors.json"), str(some), "--tag-height", "0.965"]) == 0
+    assert capsys.readouterr().out.count("\n") >= 10  # three anchors still give fixes
+    assert "B0 (" in caplog.text and caplog.text.count("B0") == 1  # reported once, with a count
+    none = tmp_path / "none.jsonl"
+    none.write_text("\n".join(x.replace('"A', '"B') for x in lines) + "\n")
+    assert main(["locate", "--anchors", str(d / "anchors.json"), str(none)]) == 2
+    err = capsys.readouterr().err
+    assert "no range names an anchor" in err and "anchors: A0, A2, A4, A6" in err
+
+
+def test_locate_warns_about_a_calibration_for_other_anchors(data_dir, tmp_path, caplog):
+    d = data_dir / STATIC
+    log = tmp_path / "r.jsonl"
+    _head(d / "ranges.jsonl", log, 40)
+    cal = tmp_path / "calib.json"
+    cal.write_text('{"offsets_m": {"A0": 0.2, "X9": 0.1}}')
+    assert main(["locate", "--anchors", str(d / "anchors.json"), str(log), "--calibration", str(cal)]) == 0
+    assert "no offset for anchor(s) A2, A4, A6" in caplog.text and "X9" in caplog.text
+
+
+def test_calibrate_unwritable_output_is_bad_input_naming_the_option(data_dir, tmp_path, capsys):
+    d = data_dir / STATIC
+    log = tmp_path / "p1.jsonl"
+    _head(d / "ranges.jsonl", log, 120, cut_last=True)
+    first = json.loads((d / "truth.jsonl").read_text().splitlines()[0])
+    at = f"--at={first['x']},{first['y']},{first['z']}"
+    bad_out = tmp_path / "no" / "such" / "dir" / "c.json"
+    assert main(["calibrate", "--anchors", str(d / "anchors.json"), str(log), at, "-o", str(bad_out)]) == 2
+    err = capsys.readouterr().err
+    assert f"-o {bad_out}" in err and "cut off" in err  # the damaged tail was reported too

@@ -147,3 +147,59 @@ def test_params_declare_unit_bounds_and_reason():
     for f in fields(PositioningParams):
         assert {"unit", "min", "max", "doc"} <= set(f.metadata), f.name
         assert f.metadata["min"] <= f.default <= f.metadata["max"], f.name
+
+
+def test_filter_starts_from_bursts_when_one_anchor_is_dead():
+    """Bursty source (every anchor stamped alike, 2 s apart) with A4 dead: three anchors must do."""
+    pos = Positioner(SQUARE, method="filter", tag_height_m=H)
+    fixes = [f for k in range(6) for r in epoch(SQUARE[:3], 2.0 * k, 2.0, 5.0, H) if (f := pos.update(r))]
+    assert fixes and fixes[-1].valid
+    assert fixes[-1].anchors == ("A1", "A2", "A3")
+    assert (fixes[-1].x_m, fixes[-1].y_m) == pytest.approx((2.0, 5.0), abs=0.02)
+
+
+@pytest.mark.parametrize("method", ["ls", "robust", "filter"])
+def test_three_configured_anchors_give_valid_fixes_and_follow_a_move(method):
+    three = SQUARE[:3]
+    pos = Positioner(three, method=method, tag_height_m=H)
+    fixes = [f for k in range(20) for r in epoch(three, 0.1 * k, 5.0, 2.0, H) if (f := pos.update(r))]
+    assert fixes[-1].valid and (fixes[-1].x_m, fixes[-1].y_m) == pytest.approx((5.0, 2.0), abs=0.02)
+    # Carried 3 m at once (no leave-one-out with three anchors): back within half a second.
+    later = [f for k in range(20) for r in epoch(three, 2.0 + 0.1 * k, 2.0, 2.0, H) if (f := pos.update(r))]
+    back = [f for f in later if f.t <= 2.5 and f.valid]
+    assert back and (back[-1].x_m, back[-1].y_m) == pytest.approx((2.0, 2.0), abs=0.05)
+    # After one round of disagreeing ranges, no fix is flagged valid unless it is near the truth.
+    assert not any(f.valid and f.t > 2.05 and math.hypot(f.x_m - 2.0, f.y_m - 2.0) > 0.4 for f in later)
+
+
+def test_three_anchor_filter_rides_out_nlos_spikes_without_restarting():
+    three = SQUARE[:3]
+    ranges, truth = _walk(noise=0.03)
+    kept = [(r, tr) for r, tr in zip(ranges, truth, strict=True) if r.anchor != "A4"]
+    pos = Positioner(three, method="filter", tag_height_m=H)
+    worst = 0.0
+    for k, (r, (t, x, y)) in enumerate(kept):
+        spike = 1.2 if k % 23 == 0 and k > 60 else 0.0  # a body in the path, one link at a time
+        f = pos.update(Range(r.t, r.anchor, r.range_m + spike))
+        if f is not None and f.valid and t > 2.0:
+            worst = max(worst, math.hypot(f.x_m - x, f.y_m - y))
+    assert pos.stats.get("gated", 0) >= 15
+    assert pos.stats.get("reinit_jump", 0) == 0
+    assert worst < 0.25
+
+
+@pytest.mark.parametrize("method", ["ls", "robust", "filter"])
+def test_bad_ranges_in_the_middle_of_a_track_change_nothing(method):
+    pos = Positioner(SQUARE, method=method, tag_height_m=H)
+    bad = [math.nan, -2.0, 200.0, math.inf]
+    fixes = []
+    for k in range(20):
+        for r in epoch(SQUARE, 0.1 * k, 4.0, 3.0, H):
+            fixes.append(pos.update(r))
+            if k > 5:
+                assert pos.update(Range(r.t, r.anchor, bad[k % 4])) is None
+                assert pos.update(Range(r.t, "A9", 1.0)) is None
+    good = [f for f in fixes if f is not None]
+    assert good[-1].valid and (good[-1].x_m, good[-1].y_m) == pytest.approx((4.0, 3.0), abs=0.01)
+    assert all(math.hypot(f.x_m - 4.0, f.y_m - 3.0) < 0.01 for f in good if f.valid)
+    assert pos.stats["unknown_anchor"] == 14 * 4

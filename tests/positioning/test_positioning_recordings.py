@@ -37,12 +37,20 @@ def test_calibration_at_first_point_improves_the_rest(data_dir):
     ranges = [r for r in read_log(folder / "ranges.jsonl")[0] if isinstance(r, Range)]
     cal, t_end = first_point_calibration(folder, ranges)
     res = run_positioner(folder, "filter", calibration=cal, ranges=ranges, score_after_s=t_end)
-    assert res["rmse_cm"] <= 8.3
+    assert res["rmse_cm"] <= 8.0  # the target; measured 7.99
     assert res["max_cm"] <= 25.0
 
 
-@pytest.mark.parametrize("method", ["ls", "robust", "filter"])
+# method -> (max RMSE cm, max error cm, min valid %); measured 29.2/71/18, 33.4/101/58, 38.1/103/70.
+# The valid share is held too: a flag that marks everything invalid would pass the 3 m test.
+OUTDOOR = {"ls": (33.0, 80.0, 15.0), "robust": (37.0, 115.0, 50.0), "filter": (42.0, 115.0, 60.0)}
+
+
+@pytest.mark.parametrize("method", sorted(OUTDOOR))
 def test_outdoor_nlos_never_flags_a_far_off_fix_valid(data_dir, method):
     res = run_positioner(data_dir / "dwm1001-outdoor-nlos", method)
+    rmse, worst, valid_pct = OUTDOOR[method]
     assert res["valid_far_off"] == 0
     assert res["fixes"] > 1000
+    assert res["rmse_cm"] <= rmse and res["max_cm"] <= worst
+    assert res["valid_pct"] >= valid_pct

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 
 from uwbnav.errors import CalibrationError
 from uwbnav.logs.reader import iter_log
@@ -52,9 +53,20 @@ def run(args: argparse.Namespace) -> int:
     """Compute and save the offsets; print them."""
     anchors = load_anchors(args.anchors)
     at = parse_point(args.at, args.tag_height)
-    ranges = [r for r in iter_log(args.ranges) if isinstance(r, Range)]
+    ranges = [r for r in iter_log(args.ranges, warn=lambda m: print(f"warning: {m}", file=sys.stderr))]
+    ranges = [r for r in ranges if isinstance(r, Range)]
+    known = {a.id for a in anchors}
+    unknown = sorted({r.anchor for r in ranges} - known)
+    if unknown:
+        print(
+            f"warning: {args.ranges}: ranges from anchor(s) not in {args.anchors} ignored: {', '.join(unknown)}",
+            file=sys.stderr,
+        )
     cal = calibrate(anchors, ranges, at)
-    cal.save(args.output)
+    try:
+        cal.save(args.output)
+    except OSError as e:
+        raise CalibrationError(f"-o {args.output}: cannot write the calibration ({e.strerror or e})") from e
     for aid, off in cal.offsets_m.items():
         print(f"{aid}: {off * 100:+.1f} cm ({cal.meta['samples'][aid]} ranges)")
     print(f"wrote {args.output}")

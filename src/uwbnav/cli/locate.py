@@ -7,7 +7,7 @@ import json
 import logging
 import sys
 
-from uwbnav.errors import LogFormatError
+from uwbnav.errors import AnchorError, LogFormatError
 from uwbnav.logs.reader import LogReport, iter_log
 from uwbnav.positioning import METHODS, Positioner, load_anchors, load_calibration
 from uwbnav.records import Range
@@ -36,13 +36,22 @@ def run(args: argparse.Namespace) -> int:
     """Replay the log through a Positioner and print each fix."""
     anchors = load_anchors(args.anchors)
     calib = load_calibration(args.calibration) if args.calibration else None
+    if calib is not None:
+        for msg in calib.mismatches(a.id for a in anchors):
+            log.warning("%s: %s", args.calibration, msg)
     pos = Positioner(anchors, method=args.method, tag_height_m=args.tag_height, calibration=calib)
+    known = {a.id for a in anchors}
+    unknown: dict[str, int] = {}
     report = LogReport(args.ranges)
     out = sys.stdout
-    n_fix = 0
+    n_fix = n_known = 0
     for rec in iter_log(args.ranges, report=report, warn=lambda m: log.warning("%s", m)):
         if not isinstance(rec, Range):
             continue
+        if rec.anchor in known:
+            n_known += 1
+        else:
+            unknown[rec.anchor] = unknown.get(rec.anchor, 0) + 1
         fix = pos.update(rec)
         if fix is None or (args.valid_only and not fix.valid):
             continue
@@ -50,7 +59,20 @@ def run(args: argparse.Namespace) -> int:
         n_fix += 1
     if report.records == 0:
         raise LogFormatError(f"{args.ranges}: no readable range lines")
-    if pos.stats:
-        counts = ", ".join(f"{k} {v}" for k, v in sorted(pos.stats.items()))
+    if unknown:
+        ids = ", ".join(f"{k} ({v})" for k, v in sorted(unknown.items()))
+        if n_known == 0:
+            raise AnchorError(
+                f"{args.ranges}: no range names an anchor of {args.anchors} "
+                f"(log ids: {ids}; anchors: {', '.join(sorted(known))})"
+            )
+        log.warning("%s: ranges from anchor(s) not in %s ignored: %s", args.ranges, args.anchors, ids)
+    counts = ", ".join(f"{k} {v}" for k, v in sorted(pos.stats.items())) or "nothing rejected"
+    if n_fix == 0:
+        # An empty stdout must not look like success without a word: say what the ranges lacked.
+        log.warning(
+            "%s: no fix (ranges to at least 3 anchors are needed); positioner: %s", args.ranges, counts
+        )
+    else:
         log.info("%s: %d fixes; positioner: %s", args.ranges, n_fix, counts)
     return 0

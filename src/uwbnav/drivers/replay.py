@@ -13,7 +13,7 @@ import asyncio
 import logging
 import math
 import time
-from collections.abc import AsyncIterator, Collection
+from collections.abc import AsyncIterator, Awaitable, Callable, Collection
 from pathlib import Path
 
 from uwbnav.drivers.base import Clock, RecordSource
@@ -39,8 +39,10 @@ class LogReplaySource(RecordSource):
         speed: float | None = 1.0,
         kinds: Collection[str] | None = None,
         clock: Clock = time.monotonic,
+        sleep: Callable[[float], Awaitable[None]] = asyncio.sleep,
     ) -> None:
         super().__init__(clock=clock)
+        self._sleep = sleep
         if speed is not None and (not math.isfinite(speed) or speed <= 0):
             raise ConfigError(f"replay speed must be a positive number or None, got {speed!r}")
         self.path = Path(path)
@@ -53,18 +55,25 @@ class LogReplaySource(RecordSource):
         """Yield the log's records; ends at the end of the file (or on :meth:`close`)."""
         self.health.state = "ok"
         self.health.detail = str(self.path)
-        t_prev: float | None = None
+        # Pace against the start, not record to record: per-sleep overshoot would otherwise add
+        # up over an hour-long session and the replay would fall behind the recorded speed.
+        start: tuple[float, float] | None = None  # (log t, clock) of the first record
+        t_max = -math.inf
         n = 0
         for rec in iter_log(self.path, report=self.report, warn=self._warn):
             if self._closed:
                 break
             if self.kinds is not None and type(rec).TYPE not in self.kinds:
                 continue
-            if self.speed is not None and t_prev is not None and rec.t > t_prev:
-                await asyncio.sleep((rec.t - t_prev) / self.speed)
-            elif self.speed is None and n % _YIELD_EVERY == 0:
-                await asyncio.sleep(0)
-            t_prev = rec.t if t_prev is None else max(t_prev, rec.t)
+            if self.speed is not None:
+                if start is None:
+                    start = (rec.t, self.clock())
+                elif rec.t > t_max:
+                    due = start[1] + (rec.t - start[0]) / self.speed
+                    await self._sleep(max(0.0, due - self.clock()))
+            elif n % _YIELD_EVERY == 0:
+                await self._sleep(0)
+            t_max = max(t_max, rec.t)
             n += 1
             self.health.count("records")
             yield rec

@@ -45,6 +45,11 @@ _MAX_LINE = 512
 TLV_POLL_S = 0.1
 #: Bytes of a pending TLV reply after which it is discarded as broken.
 _MAX_TLV = 512
+#: This many TLV polls in a row without a usable reply, or text lines in a row without a range,
+#: mark the source degraded: the port is open but the device speaks something else (wrong
+#: ``uwb.format`` or baud rate, a DWM1001 left in shell mode, anchors out of reach).
+_SILENT_POLLS = 10
+_SILENT_LINES = 50
 
 
 class UartRangeSource(RecordSource):
@@ -61,6 +66,7 @@ class UartRangeSource(RecordSource):
         anchor_map: Mapping[str, str] | None = None,
         clock: Clock = time.monotonic,
         poll_s: float = TLV_POLL_S,
+        first_backoff_s: float = _FIRST_BACKOFF_S,
     ) -> None:
         super().__init__(clock=clock)
         if fmt not in FORMATS:
@@ -69,10 +75,12 @@ class UartRangeSource(RecordSource):
         self.fmt = fmt
         self.baudrate = baudrate
         self.poll_s = poll_s
+        self.first_backoff_s = first_backoff_s
         self.anchor_map = (
             {normalise_wire_id(k): str(v) for k, v in anchor_map.items()} if anchor_map is not None else None
         )
         self._unknown_seen: set[str] = set()
+        self._misses = 0  # polls or lines in a row that gave no range
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._queue: asyncio.Queue[Range | BaseException | None] | None = None
@@ -122,7 +130,7 @@ class UartRangeSource(RecordSource):
     def _run(self) -> None:
         import serial
 
-        backoff = _FIRST_BACKOFF_S
+        backoff = self.first_backoff_s
         try:
             while not self._stop.is_set():
                 try:
@@ -131,11 +139,12 @@ class UartRangeSource(RecordSource):
                     if isinstance(e, ValueError) and not isinstance(e, serial.SerialException):
                         self._emit(DeviceError(f"UWB UART {self.port!r}: bad port or settings ({e})"))
                         return
-                    self._lost(f"cannot open {self.port}: {e}")
+                    self._lost(f"cannot open {self.port}: {e}", backoff)
                     self._stop.wait(backoff)
                     backoff = min(backoff * 2.0, MAX_BACKOFF_S)
                     continue
-                backoff = _FIRST_BACKOFF_S
+                backoff = self.first_backoff_s
+                self._misses = 0
                 self.health.state = "ok"
                 self.health.detail = f"{self.port} open ({self.fmt})"
                 try:
@@ -144,19 +153,42 @@ class UartRangeSource(RecordSource):
                     else:
                         self._read_lines(ser)
                 except (serial.SerialException, OSError) as e:
-                    self._lost(f"{self.port} vanished: {e}")
+                    self._lost(f"{self.port} vanished: {e}", backoff)
+                    self._stop.wait(backoff)
                 finally:
                     with contextlib.suppress(Exception):
                         ser.close()
+        except Exception as e:  # a bug must not end the ranges silently: say so, then stop
+            log.exception("UWB UART: reader thread failed")
+            self.health.state = "error"
+            self.health.detail = f"{self.port}: reader failed ({type(e).__name__}: {e})"
+            self._emit(DeviceError(f"UWB UART {self.port}: reader failed ({type(e).__name__}: {e})"))
         finally:
             self._emit(None)
 
-    def _lost(self, detail: str) -> None:
+    def _lost(self, detail: str, retry_s: float) -> None:
         if self.health.state != "lost":
             log.warning("UWB UART: %s; retrying with backoff up to %.0f s", detail, MAX_BACKOFF_S)
         self.health.state = "lost"
-        self.health.detail = detail
+        self.health.detail = f"{detail}; retrying in {retry_s:g} s"
         self.health.count("reconnects")
+
+    def _miss(self, limit: int, what: str) -> None:
+        """Count one poll/line without a range; after ``limit`` in a row the source is degraded."""
+        self._misses += 1
+        if self._misses >= limit and self.health.state == "ok":
+            self.health.state = "degraded"
+            self.health.detail = (
+                f"{self.port} open but {self._misses} {what} in a row gave no range: check uwb.format "
+                f"({self.fmt}) and the baud rate ({self.baudrate}), and that the anchors are powered"
+            )
+            log.warning("UWB UART: %s", self.health.detail)
+
+    def _hit(self) -> None:
+        self._misses = 0
+        if self.health.state == "degraded":
+            self.health.state = "ok"
+            self.health.detail = f"{self.port} open ({self.fmt})"
 
     def _read_lines(self, ser: Any) -> None:
         buf = bytearray()
@@ -171,6 +203,7 @@ class UartRangeSource(RecordSource):
                 if nl < 0:
                     if len(buf) > _MAX_LINE:
                         self.health.count("skipped_lines")
+                        self._miss(_SILENT_LINES, "lines")
                         buf.clear()
                     break
                 raw = bytes(buf[:nl])
@@ -190,9 +223,11 @@ class UartRangeSource(RecordSource):
             wires = parse_lec_line(text)
         if wires is None:
             self.health.count("skipped_lines")
+            self._miss(_SILENT_LINES, "lines")
             if not first:
                 log.debug("UWB UART: skipped line %r", text[:80])
             return
+        self._hit()
         t = self.clock()
         for w in wires:
             self._range(t, w)
@@ -216,6 +251,7 @@ class UartRangeSource(RecordSource):
             else:
                 if not self._stop.is_set():
                     self.health.count("tlv_timeouts")
+                    self._miss(_SILENT_POLLS, "dwm_loc_get polls")
             self._stop.wait(self.poll_s)
 
     def _tlv_frame(self, frame: bytes) -> None:
@@ -223,8 +259,10 @@ class UartRangeSource(RecordSource):
             wires = parse_loc_get(frame)
         except TlvError as e:
             self.health.count("tlv_errors")
+            self._miss(_SILENT_POLLS, "dwm_loc_get polls")
             log.debug("UWB TLV: %s", e)
             return
+        self._hit()
         t = self.clock()
         for w in wires:
             self._range(t, w)

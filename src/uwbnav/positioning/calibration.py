@@ -43,6 +43,25 @@ class Calibration:
         """The range with this anchor's offset removed (anchors without one are unchanged)."""
         return range_m - self.offsets_m.get(anchor, 0.0)
 
+    def mismatches(self, anchor_ids: Iterable[str]) -> list[str]:
+        """Human-readable warnings when this calibration was not made for these anchors.
+
+        An anchor without an offset is used uncorrected (its range reads long by the antenna
+        delay while the others do not), and offsets for unknown anchors suggest a calibration
+        from another installation; both are worth a warning, neither makes a fix impossible.
+        """
+        ids = list(anchor_ids)
+        out = []
+        missing = [a for a in ids if a not in self.offsets_m]
+        extra = sorted(k for k in self.offsets_m if k not in ids)
+        if missing:
+            out.append(f"no offset for anchor(s) {', '.join(missing)}: their ranges are used uncorrected")
+        if extra:
+            out.append(
+                f"offsets for anchor(s) {', '.join(extra)} that are not configured: wrong calibration file?"
+            )
+        return out
+
     def save(self, path: str | Path) -> None:
         """Write the calibration as JSON."""
         doc = {"offsets_m": {k: round(v, 4) for k, v in self.offsets_m.items()}, **self.meta}

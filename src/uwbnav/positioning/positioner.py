@@ -35,6 +35,12 @@ from uwbnav.records import Fix, Range
 
 METHODS = ("ls", "robust", "filter")
 
+#: An anchor heard within the last this many rounds of ranges (one round = one range per
+#: anchor) is expected to report again; the filter waits for it (up to ``epoch_window_s``)
+#: before starting a track. Counted in ranges, not seconds, so that the long pauses of a bursty
+#: source do not make live anchors look dead, while a dead anchor soon stops delaying starts.
+_ALIVE_ROUNDS = 3
+
 #: Weight of a new epoch in the running common-offset estimate (robust mode, uncalibrated).
 _OFFSET_EMA = 0.1
 
@@ -82,10 +88,13 @@ class Positioner:
         self._last_valid: Fix | None = None
         self._ekf: RangeEKF | None = None
         self._recent: dict[str, tuple[float, float, float]] = {}  # latest per anchor, filter init
+        self._n_ranges = 0  # ranges seen by the filter, and the count at each anchor's latest
+        self._heard_at: dict[str, int] = {}
         self._applied_t: dict[str, float] = {}
         self._last_applied_t = -math.inf
         self._outcomes: deque[bool] = deque(maxlen=3 * len(self.anchors))  # True = gated
         self._innov: deque[float] = deque(maxlen=2 * len(self.anchors))
+        self._gated_run: set[str] = set()  # anchors gated since the last applied range
         self._z_est: float | None = self.tag_height_m
         # The common offset is a property of the radios, not of the track: it survives restarts.
         self._offset_carry: tuple[float, float, float] | None = None  # (t, offset, sigma)
@@ -250,6 +259,8 @@ class Positioner:
     def _filter_update(self, anchor: str, t: float, range_m: float, factor: float) -> Fix | None:
         p = self.params
         self._recent[anchor] = (t, range_m, factor)
+        self._n_ranges += 1
+        self._heard_at[anchor] = self._n_ranges
         ekf = self._ekf
         if ekf is not None and t - self._last_applied_t > p.max_gap_s:
             self._count("reinit_gap")
@@ -266,6 +277,7 @@ class Positioner:
         if abs(y) > max(p.gate_sigma * math.sqrt(s), p.gate_floor_m):
             self._count("gated")
             self._outcomes.append(True)
+            self._gated_run.add(anchor)
             jumped = self._jump_fix(t, ekf)
             if jumped is not None:
                 # An independent, self-consistent fix from every anchor disagrees with the track:
@@ -277,6 +289,7 @@ class Positioner:
         else:
             ekf.update(self._xyz[anchor], range_m, var)
             self._outcomes.append(False)
+            self._gated_run.clear()
             self._applied_t[anchor] = t
             self._last_applied_t = t
             self._innov.append(y)
@@ -290,7 +303,12 @@ class Positioner:
         """A robust fix from the latest range of every anchor when it proves the track wrong."""
         p = self.params
         fresh = self._fresh(t)
-        if len(fresh) < len(self.anchors) or len(fresh) < 4:
+        if len(fresh) < len(self.anchors):
+            return None
+        if len(fresh) < 4 and not set(fresh) <= self._gated_run:
+            # Three anchors cannot name an NLOS range, so one long range could make a wrong fix
+            # look consistent. Only when every anchor in turn has disagreed with the track (a
+            # reflection affects one link, a wrong track all of them) is the track the suspect.
             return None
         off_prior, off_sigma = ekf.offset_m, self._offset_prior(t)[1]
         sol = solve_robust(
@@ -330,9 +348,14 @@ class Positioner:
         fresh = self._fresh(t)
         if len(fresh) < 3:
             return None
-        # Wait for every anchor while they are still arriving: with all of them the robust fix
-        # can reject an NLOS range; with three it cannot.
-        if len(fresh) < len(self.anchors) and t - min(v[0] for v in fresh.values()) < p.epoch_window_s:
+        # Wait for every live anchor while they are still arriving: with all of them the robust
+        # fix can reject an NLOS range; with three it cannot. An anchor not heard for a while
+        # (dead, out of reach) is not waited for, or a bursty source would never start a track.
+        alive_after = self._n_ranges - _ALIVE_ROUNDS * len(self.anchors)
+        waiting = [
+            a.id for a in self.anchors if a.id not in fresh and self._heard_at.get(a.id, -1) >= alive_after
+        ]
+        if waiting and t - min(v[0] for v in fresh.values()) < p.epoch_window_s:
             return None
         off_prior, off_sigma = self._offset_prior(t)
         sol = solve_robust(
@@ -372,6 +395,7 @@ class Positioner:
         self._last_applied_t = now
         self._outcomes.clear()
         self._innov.clear()
+        self._gated_run.clear()
         self._innov.append(sol.residual_m)
         return ekf
 
@@ -380,8 +404,21 @@ class Positioner:
         ekf = self._ekf
         assert ekf is not None
         pos = ekf.position
-        err = ekf.horizontal_sigma_m
         fresh = tuple(sorted(a for a, ta in self._applied_t.items() if t - ta <= p.anchor_stale_s))
+        err = ekf.horizontal_sigma_m
+        if len(fresh) >= 3:
+            # Range errors are correlated over time (per-anchor bias, a body that stays in the
+            # path), so the filter's covariance shrinks below what the ranges support. Never
+            # claim better than one epoch of these anchors gives at this point: σ·HDOP, which also
+            # grows honestly far outside the anchor hull.
+            geo = geometric_error_m(
+                anchor_array([self._by_id[a] for a in fresh]),
+                pos,
+                planar=self.planar,
+                sigma_m=p.range_sigma_m,
+                residual_rms_m=0.0,
+            )
+            err = max(err, geo)
         notes = [note] if note else []
         valid = True
         if len(fresh) < 3:
