@@ -68,13 +68,22 @@ if [ ! -f "$CONF_DIR/config.toml" ]; then
 else
   echo "keeping the existing $CONF_DIR/config.toml"
 fi
-chmod 0644 "$CONF_DIR/config.toml"
+# Readable by the service only: it may hold the status-page token.
+chown root:"$USER_NAME" "$CONF_DIR/config.toml"
+chmod 0640 "$CONF_DIR/config.toml"
 
 echo "== service"
 install -m 0644 "$SRC/systemd/uwbnav.service" /etc/systemd/system/uwbnav.service
 systemctl daemon-reload
 systemd-analyze verify /etc/systemd/system/uwbnav.service
-"$PREFIX/venv/bin/python" -m uwbnav check --config "$CONF_DIR/config.toml" || \
+# The directories the unit's StateDirectory=/LogsDirectory=/CacheDirectory= give the service, so
+# that `check` below runs exactly as the service will: same user, same directories, same pins.
+install -d -o "$USER_NAME" -g "$USER_NAME" -m 0750 /var/lib/uwbnav /var/log/uwbnav /var/cache/uwbnav
+# A running daemon holds the serial port and the GPIO lines: stop it while check probes them.
+systemctl stop uwbnav.service 2>/dev/null || true
+runuser -u "$USER_NAME" -- env STATE_DIRECTORY=/var/lib/uwbnav LOGS_DIRECTORY=/var/log/uwbnav \
+  CACHE_DIRECTORY=/var/cache/uwbnav GPIOZERO_PIN_FACTORY=lgpio LG_WD=/var/lib/uwbnav \
+  "$PREFIX/venv/bin/python" -m uwbnav check --config "$CONF_DIR/config.toml" || \
   echo "uwbnav check reported problems (see above); the service will retry until they are fixed" >&2
 systemctl enable uwbnav.service
 if [ "$REBOOT" = "1" ]; then

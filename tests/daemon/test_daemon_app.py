@@ -187,15 +187,68 @@ async def test_ready_and_watchdog_over_notify_socket(tmp_path):
     assert got[-1] == b"STOPPING=1"
 
 
-async def test_sigterm_stops_the_run(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+async def test_a_stop_signal_ends_the_run_with_speech_stopped_and_the_log_closed(tmp_path, sig):
     app, _nav, speaker, rec = _app(tmp_path, [SourceSpec("uwb", lambda: ListSource([]), stale_after_s=None)])
     task = asyncio.create_task(app.run())
     await _until(lambda: app.ready)
-    os.kill(os.getpid(), signal.SIGTERM)
+    os.kill(os.getpid(), sig)
     assert await asyncio.wait_for(task, 3.0) == 0
     assert speaker.stopped
+    assert not rec.enabled  # closed (and fsynced first)
     last = _lines(rec)[-1]
-    assert last["type"] == "status" and last["detail"] == "SIGTERM"
+    assert last["type"] == "status" and last["detail"] == signal.Signals(sig).name
+    # the handlers are removed again: a second signal is no longer the App's business
+    loop = asyncio.get_running_loop()
+    assert not loop.remove_signal_handler(sig)
+
+
+async def test_a_stop_during_a_slow_speech_start_does_not_wait_for_it(tmp_path):
+    class SlowStart(FakeSpeaker):
+        async def start(self):
+            await asyncio.sleep(30)  # pre-rendering every phrase on a first boot
+
+    app, _nav, _speaker, rec = _app(tmp_path, [])
+    app.speaker = speaker = SlowStart()
+    task = asyncio.create_task(app.run())
+    await asyncio.sleep(0.05)
+    app.request_stop("SIGTERM")
+    assert await asyncio.wait_for(task, 5.0) == 0  # not 30 s
+    assert not app.ready and speaker.stopped
+    assert "ready" not in [d["type"] for d in _lines(rec)]
+
+
+async def test_a_source_stuck_in_close_does_not_hold_the_stop(tmp_path, caplog):
+    class Stuck(ListSource):
+        async def close(self):
+            await asyncio.sleep(30)  # a driver thread wedged in a read
+
+    specs = [SourceSpec(n, lambda: Stuck([]), stale_after_s=None) for n in ("uwb", "imu", "buttons")]
+    app, _nav, speaker, rec = _app(tmp_path, specs, stop_timeout_s=0.3)
+    task = asyncio.create_task(app.run())
+    await _until(lambda: app.ready)
+    app.request_stop("SIGTERM")
+    assert await asyncio.wait_for(task, 5.0) == 0
+    assert speaker.stopped
+    assert _lines(rec)[-1]["detail"] == "SIGTERM"  # the log still got its last line
+
+
+async def test_the_log_is_fsynced_from_the_loop(tmp_path, monkeypatch):
+    import uwbnav.logs.recorder as recorder_mod
+
+    synced = []
+    real_fsync = os.fsync
+    monkeypatch.setattr(recorder_mod.os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd)))
+    ranges = [Range(0.0, "A1", 2.0)] * 50
+    app, _nav, _speaker, rec = _app(
+        tmp_path, [SourceSpec("uwb", lambda: ListSource(ranges), stale_after_s=None)]
+    )
+    rec.fsync_interval_s = 0.02
+    task = asyncio.create_task(app.run())
+    await _until(lambda: len(synced) >= 3)  # periodic, while running (not only at close)
+    assert rec.enabled
+    app.request_stop()
+    await task
 
 
 async def test_map_change_reaches_the_navigator_and_a_bad_one_is_logged(tmp_path):
@@ -221,6 +274,39 @@ async def test_map_change_reaches_the_navigator_and_a_bad_one_is_logged(tmp_path
     assert maps[0]["reason"] == "m.yaml: line 3: bad"
 
 
+async def test_moved_anchors_in_a_reloaded_map_ask_for_a_restart(tmp_path, caplog):
+    from types import SimpleNamespace
+
+    from uwbnav.daemon.mapwatch import MapChange
+
+    app, nav, _speaker, _rec = _app(tmp_path, [])
+    nav.navmap = SimpleNamespace(anchors=[{"id": "A1", "x": 0.0, "y": 0.0, "z": 2.4}])
+    moved = SimpleNamespace(anchors=[{"id": "A1", "x": 0.5, "y": 0.0, "z": 2.4}])
+
+    class W:
+        map_path = tmp_path / "m.yaml"
+
+        async def run(self, cb):
+            cb(MapChange("same", SimpleNamespace(anchors=list(nav.navmap.anchors))))
+            cb(MapChange("moved", moved))
+            await asyncio.Event().wait()
+
+    app.map_watcher = W()
+    task = asyncio.create_task(app.run())
+    await _until(lambda: len([c for c in nav.calls if c[0] == "reload_map"]) == 2)
+    app.request_stop()
+    await task
+    warnings = [r for r in caplog.records if "the anchors changed" in r.getMessage()]
+    assert len(warnings) == 1  # only for the map whose anchors moved
+
+
 @pytest.fixture(autouse=True)
-def _no_lingering_tasks():
+async def _no_lingering_tasks():
+    """Every App run must clean up after itself (aioesphomeapi's verify_no_lingering_tasks)."""
     yield
+    await asyncio.sleep(0)
+    me = asyncio.current_task()
+    left = [t for t in asyncio.all_tasks() if t is not me and not t.done()]
+    for t in left:
+        t.cancel()
+    assert not left, f"tasks left running: {[t.get_name() for t in left]}"

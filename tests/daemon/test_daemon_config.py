@@ -7,6 +7,8 @@ from pathlib import Path
 import pytest
 
 from uwbnav.daemon.config import (
+    DOC_BEGIN,
+    DOC_END,
     PARAM_SECTIONS,
     SCHEMA,
     all_keys,
@@ -14,6 +16,8 @@ from uwbnav.daemon.config import (
     load_config,
     param_keys,
     params_class,
+    render_markdown,
+    update_markdown,
 )
 from uwbnav.errors import ConfigError
 
@@ -85,31 +89,61 @@ def test_every_key_is_documented():
 
 
 @pytest.mark.parametrize("section", list(PARAM_SECTIONS))
-def test_tunables_map_onto_the_params_fields(tmp_path, section):
+def test_tunables_map_onto_the_params_fields(section):
     cls = params_class(section)
     if cls is None:
         pytest.skip(f"{section} layer not in this tree yet")
     keys = param_keys(section)
     assert keys, section
-    numeric = [k for k in keys if k.kind in ("int", "float") and k.max is not None]
-    k = numeric[0]
-    ok = k.max if k.kind == "float" else int(k.max)
-    cfg = config_from_dict({"map": {"path": "/m.yaml"}, section: {k.name: ok}})
-    assert getattr(cfg.params[section], k.name) == ok
-    with pytest.raises(ConfigError, match=rf"{section}\.{k.name} = .*must be at most"):
-        config_from_dict({"map": {"path": "/m.yaml"}, section: {k.name: k.max * 10 + 1}})
-    with pytest.raises(ConfigError, match=rf"{section}\.nonsense_key: unknown key"):
-        config_from_dict({"map": {"path": "/m.yaml"}, section: {"nonsense_key": 1}})
     for key in keys:
         assert key.doc and key.unit is not None, f"{section}.{key.name}"
+    numeric = [k for k in keys if k.kind in ("int", "float") and k.max is not None]
+    assert numeric, section
+    for k in numeric:  # the bounds come from the field metadata and are enforced by the loader
+        bad = k.max * 10 + 1 if k.kind == "float" else int(k.max) * 10 + 1
+        with pytest.raises(ConfigError, match=rf"{section}\.{k.name} = .*must be at most"):
+            config_from_dict({"map": {"path": "/m.yaml"}, section: {k.name: bad}})
+    # an in-range value reaches the dataclass (the default of the last key: valid on its own)
+    k = numeric[-1]
+    value = k.default if k.kind == "int" else float(k.default)
+    cfg = config_from_dict({"map": {"path": "/m.yaml"}, section: {k.name: value}})
+    assert getattr(cfg.params[section], k.name) == value
+    with pytest.raises(ConfigError, match=rf"{section}\.nonsense_key: unknown key"):
+        config_from_dict({"map": {"path": "/m.yaml"}, section: {"nonsense_key": 1}})
 
 
-def test_docs_list_every_key():
+def test_list_tunables_are_checked_element_by_element():
+    keys = {k.name: k for k in param_keys("guidance")}
+    if "callout_distances_m" not in keys:
+        pytest.skip("no list tunable in this tree")
+    with pytest.raises(ConfigError, match=r"guidance\.callout_distances_m\[1\] = 'far': expected a number"):
+        config_from_dict({"map": {"path": "/m.yaml"}, "guidance": {"callout_distances_m": [3.0, "far"]}})
+    with pytest.raises(ConfigError, match=r"callout_distances_m\[0\] = 1000.0: must be at most"):
+        config_from_dict({"map": {"path": "/m.yaml"}, "guidance": {"callout_distances_m": [1000.0]}})
+
+
+def test_docs_config_md_holds_the_generated_reference_verbatim():
     text = (REPO / "docs" / "config.md").read_text(encoding="utf-8")
-    for section, keys in all_keys().items():
-        assert f"[{section}]" in text, section
+    assert render_markdown() in text, (
+        "docs/config.md is out of date with the schema: run `python -m uwbnav.daemon.config docs/config.md`"
+    )
+    for section, keys in all_keys().items():  # and the generated text really covers every key
+        assert f"### [{section}]" in text, section
         for k in keys:
-            assert f"`{k.name}`" in text, f"{section}.{k.name} missing from docs/config.md"
+            assert f"| `{k.name}` |" in text, f"{section}.{k.name} missing from docs/config.md"
+
+
+def test_update_markdown_rewrites_only_the_generated_part(tmp_path):
+    p = tmp_path / "config.md"
+    p.write_text(f"# intro\n\n{DOC_BEGIN}\nOLD CONTENT\n{DOC_END}\n\nafter\n", encoding="utf-8")
+    assert update_markdown(p) is True
+    text = p.read_text(encoding="utf-8")
+    assert text.startswith("# intro\n") and text.endswith("after\n")
+    assert render_markdown() in text and "OLD CONTENT" not in text
+    assert update_markdown(p) is False  # idempotent
+    p.write_text("no markers\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match="markers"):
+        update_markdown(p)
 
 
 @pytest.mark.parametrize("name", ["sim.toml", "helmet.toml"])

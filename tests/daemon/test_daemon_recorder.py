@@ -82,3 +82,47 @@ def test_a_write_error_is_survived(tmp_path, caplog):
     assert rec.dropped >= 1
     assert "continuing without a log" in caplog.text
     rec.close()
+
+
+def test_an_unwritable_log_directory_means_no_log_not_no_daemon(tmp_path, caplog):
+    blocker = tmp_path / "not-a-dir"
+    blocker.write_text("a file where the log directory should be")
+    rec = SessionRecorder(blocker / "logs", started=START)
+    assert rec.path is None and not rec.enabled
+    assert "running WITHOUT a session log" in caplog.text and str(blocker / "logs") in caplog.text
+    rec.write(Range(0.1, "A1", 2.0))  # every call still works
+    rec.write_line({"t": 0.2, "type": "tick"})
+    assert rec.begin_sync() is None
+    rec.sync()
+    rec.rotate()
+    rec.close()
+    assert rec.dropped == 2
+
+
+def test_values_json_has_no_type_for_are_converted_not_fatal(tmp_path):
+    import numpy as np
+
+    with SessionRecorder(tmp_path, started=START) as rec:
+        rec.write_line({"t": np.float32(0.5), "type": "status", "n": np.int64(3), "v": np.array([1.0, 2.0])})
+        rec.write_line({"t": 0.6, "type": "status", "where": tmp_path})
+        path = rec.path
+    lines = _lines(path)
+    assert lines[1] == {"t": 0.5, "type": "status", "n": 3, "v": [1.0, 2.0]}
+    assert lines[2]["where"] == str(tmp_path)
+
+
+def test_a_failed_rotation_keeps_the_daemon_running(tmp_path, monkeypatch, caplog):
+    rec = SessionRecorder(tmp_path, started=START, max_file_bytes=500, max_total_bytes=10_000)
+
+    def card_gone(self):
+        raise OSError(30, "Read-only file system")
+
+    monkeypatch.setattr(SessionRecorder, "_open_part", card_gone)
+    for i in range(30):  # crosses max_file_bytes: the rotation fails
+        rec.write(Range(i * 0.1, "A1", 1.0))
+    assert not rec.enabled and rec.dropped > 0
+    assert "continuing without a log" in caplog.text
+    rec.close()
+    # what was written before the failure is intact and readable
+    recs, report = read_log(rec.paths[0])
+    assert len(recs) >= 3 and not report.skipped

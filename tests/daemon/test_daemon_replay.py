@@ -7,8 +7,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from daemon_fakes import FakeNavigator
 
+from uwbnav.cli.main import main
 from uwbnav.daemon.session_replay import replay
 
 REPO = Path(__file__).resolve().parents[2]
@@ -59,6 +61,55 @@ def test_a_damaged_middle_line_is_reported_with_its_number(tmp_path):
     list(replay([p], nav, warn=warns.append))
     assert warns == [f"{p}:2: not valid JSON (Expecting value); line skipped"]
     assert len([c for c in nav.calls if c[0] == "feed"]) == 2
+
+
+def test_a_navigator_failure_is_skipped_like_the_daemon_does(tmp_path):
+    nav = FakeNavigator()
+    nav.raise_on_anchor = "BAD"
+    p = _log(
+        tmp_path, [{"t": 0.1, "anchor": "BAD", "range_m": 1.0}, {"t": 0.2, "anchor": "A1", "range_m": 1.0}]
+    )
+    warns: list[str] = []
+    list(replay([p], nav, warn=warns.append))
+    assert len(warns) == 1 and f"{p}:1: the navigator failed (RuntimeError: navigator bug)" in warns[0]
+    assert [c[1].anchor for c in nav.calls if c[0] == "feed"] == ["BAD", "A1"]  # and it went on
+
+
+def test_time_going_back_is_clamped_for_the_navigator(tmp_path):
+    p = _log(tmp_path, [{"t": t, "anchor": "A1", "range_m": 1.0} for t in (1.0, 2.0, 1.5, 3.0)])
+    warns: list[str] = []
+    nav = FakeNavigator()
+    list(replay([p], nav, warn=warns.append))
+    assert [c[1].t for c in nav.calls if c[0] == "feed"] == [1.0, 2.0, 2.0, 3.0]
+    assert len(warns) == 1 and f"{p}:3: time goes back" in warns[0]
+
+
+def test_a_file_without_one_usable_line_is_bad_input(tmp_path, capsys):
+    from uwbnav.errors import LogFormatError
+
+    p = tmp_path / "notes.txt"
+    p.write_text("this is not a log\n")
+    with pytest.raises(LogFormatError, match="no usable JSON Lines records"):
+        list(replay([p], FakeNavigator(), warn=lambda m: None))
+    assert main(["replay", str(p), "--config", str(REPO / "examples" / "sim.toml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("uwbnav replay: error: ") and "no usable JSON Lines records" in err[-1]
+
+
+def test_a_log_recorded_with_another_config_is_flagged(tmp_path):
+    p = _log(
+        tmp_path,
+        [
+            {"t": 0.0, "type": "session", "config": "/etc/uwbnav/config.toml", "config_sha256": "a" * 64},
+            {"t": 0.1, "anchor": "A1", "range_m": 1.0},
+        ],
+    )
+    warns: list[str] = []
+    list(replay([p], FakeNavigator(), warn=warns.append, config_sha256="b" * 64))
+    assert len(warns) == 1 and "recorded with a different config (/etc/uwbnav/config.toml)" in warns[0]
+    warns.clear()
+    list(replay([p], FakeNavigator(), warn=warns.append, config_sha256="a" * 64))
+    assert warns == []
 
 
 def test_check_on_the_sim_config_is_all_ok():

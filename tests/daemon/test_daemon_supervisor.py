@@ -129,3 +129,44 @@ def test_bad_policy_and_duplicate_names_are_refused():
         await sup.stop()
 
     asyncio.run(main())
+
+
+async def test_the_traceback_is_logged_once_per_failure_streak(caplog):
+    sup = Supervisor(backoff_initial_s=0.001, backoff_max_s=0.002)
+    runs = []
+
+    async def unplugged():
+        runs.append(1)
+        raise OSError(2, "No such file or directory: '/dev/serial0'")
+
+    sup.spawn("source:uwb", unplugged)
+    for _ in range(200):
+        await asyncio.sleep(0.005)
+        if len(runs) >= 4:
+            break
+    await sup.stop(1.0)
+    failed = [r for r in caplog.records if "task source:uwb failed" in r.getMessage()]
+    assert all(r.levelname == "ERROR" for r in failed)  # one line per failure, not two
+    assert len(failed) >= 4
+    assert failed[0].exc_info is not None  # the first one shows where it came from
+    assert all(r.exc_info is None for r in failed[1:])  # the rest: one line each
+    assert all("/dev/serial0" in r.getMessage() for r in failed)
+
+
+async def test_our_own_device_errors_need_no_traceback(caplog):
+    from uwbnav.errors import DeviceNotFound
+
+    sup = Supervisor(backoff_initial_s=0.001, backoff_max_s=0.002)
+
+    async def no_bus():
+        raise DeviceNotFound("I2C bus /dev/i2c-1 does not exist: enable I2C")
+
+    sup.spawn("source:imu", no_bus)
+    for _ in range(100):
+        await asyncio.sleep(0.005)
+        if sup.tasks["source:imu"].failures:
+            break
+    await sup.stop(1.0)
+    failed = [r for r in caplog.records if "task source:imu failed" in r.getMessage()]
+    assert failed and failed[0].exc_info is None
+    assert "enable I2C" in failed[0].getMessage()

@@ -69,3 +69,20 @@ def test_systemd_analyze_security_exposure_at_most_2(tmp_path):
 def test_install_script_parses():
     r = subprocess.run(["bash", "-n", str(REPO / "systemd" / "install.sh")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.skipif(shutil.which("shellcheck") is None, reason="shellcheck absent")
+def test_install_script_is_shellcheck_clean():
+    r = subprocess.run(
+        ["shellcheck", str(REPO / "systemd" / "install.sh")], capture_output=True, text=True, timeout=60
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_install_script_probes_as_the_service_user_and_keeps_the_config_private():
+    text = (REPO / "systemd" / "install.sh").read_text()
+    assert 'runuser -u "$USER_NAME" --' in text  # check sees what the service will see
+    assert "systemctl stop uwbnav.service" in text  # a running daemon holds the port and pins
+    assert 'chmod 0640 "$CONF_DIR/config.toml"' in text
+    for step in ("do_i2c 0", "do_spi 0", "do_serial_hw 0", "do_serial_cons 1", "--system-site-packages"):
+        assert step in text, step

@@ -14,6 +14,7 @@ import asyncio
 import contextlib
 import json
 import os
+import re
 import shutil
 import sys
 import time
@@ -123,13 +124,16 @@ def check_source(
             detail += " (move the head in a figure of eight to calibrate)"
         return _item(section, not error, detail + hdetail, calib=list(last.calib) if last.calib else None)
     evs = [r for r in recs if isinstance(r, ButtonEvent)]
-    detail = f"{label}: opened ({len(evs)} events while listening; press one to see it)"
     if backend == "gpio":
         b = cfg.buttons
-        detail = (
-            f"gpio select={b.select_pin} start={b.start_pin} cancel={b.cancel_pin}: opened, {len(evs)} events"
-        )
-    return _item(section, not error, detail + (f"; {error}" if error else "") + hdetail)
+        label = f"gpio select={b.select_pin} start={b.start_pin} cancel={b.cancel_pin}"
+    if error:
+        return _item(section, False, f"{label}: cannot open: {error}{hdetail}")
+    pressed = ", ".join(f"{e.button} {e.action}" for e in evs[:6])
+    detail = f"{label}: opened, {len(evs)} events in {seconds:.0f} s" + (
+        f" ({pressed})" if pressed else " (press one while check runs to see it)"
+    )
+    return _item(section, True, detail + hdetail)
 
 
 def check_chips(cfg: Config) -> list[dict[str, Any]]:
@@ -164,14 +168,45 @@ def check_speech(cfg: Config) -> dict[str, Any]:
         )
     import subprocess
 
-    r = subprocess.run(["aplay", "-L"], capture_output=True, text=True, timeout=10)
-    devices = [ln for ln in r.stdout.splitlines() if ln and not ln.startswith(" ")]
+    try:
+        r = subprocess.run(["aplay", "-L"], capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.TimeoutExpired) as e:
+        return _item("speech", False, f"aplay -L failed: {e}")
+    # `aplay -L` prints each PCM name unindented, its description indented below it.
+    devices = [ln.strip() for ln in r.stdout.splitlines() if ln.strip() and not ln[0].isspace()]
+    real = [d for d in devices if d != "null"]
     dev = cfg.speech.device
-    ok = r.returncode == 0 and bool(devices) and (not dev or any(dev.split(":")[0] in d for d in devices))
-    detail = f"aplay device {dev or 'default'}; {len(devices)} ALSA devices" + (
-        "" if ok else f" ({r.stderr.strip()})"
+    if dev:
+        card = re.search(r"CARD=([^,\s]+)", dev)
+        ok = dev in devices or (card is not None and any(f"CARD={card.group(1)}," in d for d in real))
+    else:
+        ok = bool(real)
+    if r.returncode == 0 and ok:
+        return _item("speech", True, f"aplay device {dev or 'default'}: present ({len(real)} ALSA PCMs)")
+    listed = ", ".join(real[:6]) or "no sound card at all"
+    fix = "set speech.device to one of them" if real else "check the card is enabled (dtparam=audio=on)"
+    return _item(
+        "speech",
+        False,
+        f"aplay device {dev or 'default'}: not found (aplay -L lists: {listed}); {fix}"
+        + (f"; {r.stderr.strip()}" if r.stderr.strip() else ""),
     )
-    return _item("speech", ok, detail)
+
+
+def check_calibration(cfg: Config, anchors: list[Any]) -> list[dict[str, Any]]:
+    """The UWB range calibration the Positioner will use, if one is configured."""
+    if cfg.uwb.calibration is None:
+        return []
+    from uwbnav.positioning import load_calibration
+
+    try:
+        cal = load_calibration(cfg.uwb.calibration)
+    except (ValueError, OSError) as e:
+        return [_item("uwb_calib", False, f"uwb.calibration: {e}")]
+    shown = ", ".join(f"{k} {v * 100:+.1f} cm" for k, v in sorted(cal.offsets_m.items())) or "no offsets"
+    problems = cal.mismatches(a.id for a in anchors)
+    detail = f"{cfg.uwb.calibration}: {shown}" + "".join(f"; {p}" for p in problems)
+    return [_item("uwb_calib", not problems, detail)]
 
 
 def check_dirs(cfg: Config) -> list[dict[str, Any]]:
@@ -197,6 +232,7 @@ def run(args: argparse.Namespace) -> int:
     items = []
     map_item, _navmap, anchors = check_map(cfg)
     items.append(map_item)
+    items += check_calibration(cfg, anchors)
     items += check_chips(cfg)
     for section in ("uwb", "imu", "buttons"):
         factory = wiring._factory(cfg, section)

@@ -61,7 +61,14 @@ def run(args: argparse.Namespace) -> int:
     rep = ReplayReport()
     out = sys.stdout
     for rec in replay(
-        args.logs, nav, catalog=nav.catalog, lang=cfg.daemon.lang, map_loader=load_map, report=rep, warn=warn
+        args.logs,
+        nav,
+        catalog=nav.catalog,
+        lang=cfg.daemon.lang,
+        map_loader=load_map,
+        report=rep,
+        warn=warn,
+        config_sha256=cfg.raw_sha256,
     ):
         if args.json:
             d = say_event(rec) if isinstance(rec, Say) else rec.to_dict()

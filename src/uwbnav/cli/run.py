@@ -18,6 +18,9 @@ from uwbnav.daemon.config import DEFAULT_CONFIG_PATH, load_config
 
 #: After a stop, worker threads stuck in a device read get this long before the process exits anyway.
 THREAD_GRACE_S = 0.3
+#: Tasks still pending after the App's own shutdown (a stuck driver) get this long to cancel.
+#: With ``daemon.stop_timeout_s`` (1.5 s) and the thread grace this keeps a stop under 2 s.
+CANCEL_GRACE_S = 0.2
 
 _PRIORITY = {logging.DEBUG: 7, logging.INFO: 6, logging.WARNING: 4, logging.ERROR: 3, logging.CRITICAL: 2}
 
@@ -56,6 +59,8 @@ def setup_daemon_logging(verbose: int) -> None:
     formatter = JournalFormatter(fmt) if os.environ.get("JOURNAL_STREAM") else logging.Formatter(fmt)
     for h in root.handlers:
         h.setFormatter(formatter)
+    # Library warnings (gpiozero's PinFactoryFallback, ...) get a priority too, not bare stderr text.
+    logging.captureWarnings(True)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -65,9 +70,10 @@ def run(args: argparse.Namespace) -> int:
     from uwbnav.daemon.wiring import build_app
 
     app = build_app(cfg)
-    logging.getLogger("uwbnav.run").info(
-        "config %s, map %s, session log %s", cfg.path, cfg.map.path, app.recorder.path
-    )
+    log = logging.getLogger("uwbnav.run")
+    if app.recorder.path is None:
+        log.error("log.dir = %s: cannot write session logs there; guidance runs without them", cfg.log_dir)
+    log.info("config %s, map %s, session log %s", cfg.path, cfg.map.path, app.recorder.path)
     loop = asyncio.new_event_loop()
     try:
         rc = loop.run_until_complete(app.run())
@@ -82,7 +88,7 @@ def _close_loop(loop: asyncio.AbstractEventLoop) -> None:
     for t in pending:
         t.cancel()
     if pending:
-        loop.run_until_complete(asyncio.wait(pending, timeout=0.5))
+        loop.run_until_complete(asyncio.wait(pending, timeout=CANCEL_GRACE_S))
     loop.run_until_complete(loop.shutdown_asyncgens())
     loop.close()  # shuts the default executor down without waiting for stuck reads
 

@@ -42,6 +42,8 @@ log = logging.getLogger(__name__)
 
 #: A source's close() gets this long before it is abandoned (a driver stuck in a read).
 CLOSE_TIMEOUT_S = 0.5
+#: Once the stop budget is spent, each remaining shutdown step still gets this long.
+MIN_STEP_S = 0.05
 
 
 class AppClock:
@@ -164,8 +166,10 @@ class App:
             self.supervisor.spawn("fsync", self._fsync_loop, restart="always")
             if self.map_watcher is not None:
                 self.supervisor.spawn("mapwatch", self._map_loop, restart="always")
-            await self._start_outputs()
-            await self._announce_ready()
+            # Pre-rendering speech can take seconds on a first boot: a stop request meanwhile
+            # must not wait for it (systemd's TimeoutStopSec, the wearer's patience).
+            if await self._unless_stopped(self._start_outputs()):
+                await self._announce_ready()
             await self._stop.wait()
             log.info("stopping: %s", self._stop_reason)
         finally:
@@ -173,6 +177,23 @@ class App:
             for sig in installed:
                 loop.remove_signal_handler(sig)
         return 0
+
+    async def _unless_stopped(self, coro: Any) -> bool:
+        """Run ``coro`` unless a stop is requested first (then cancel it); True if it completed."""
+        assert self._stop is not None
+        work = asyncio.ensure_future(coro)
+        stop = asyncio.ensure_future(self._stop.wait())
+        try:
+            await asyncio.wait({work, stop}, return_when=asyncio.FIRST_COMPLETED)
+        finally:
+            stop.cancel()
+        if work.done():
+            work.result()
+            return True
+        work.cancel()
+        with contextlib.suppress(asyncio.CancelledError, Exception):
+            await asyncio.wait_for(work, CLOSE_TIMEOUT_S)
+        return False
 
     async def _start_outputs(self) -> None:
         start = getattr(self.speaker, "start", None)
@@ -205,24 +226,37 @@ class App:
         log.info("ready")
 
     async def _shutdown(self) -> None:
+        """Speech first (the wearer must not hear a stale instruction), then everything else,
+        all inside one ``stop_timeout_s`` budget; the log is always closed last."""
+        deadline = time.monotonic() + self.stop_timeout_s
+
+        def left(cap_s: float) -> float:
+            # Never zero: every part still gets a moment to let go of its device.
+            return max(MIN_STEP_S, min(cap_s, deadline - time.monotonic()))
+
         self.notifier.stopping()
         stop = getattr(self.speaker, "stop", None)
         if stop is not None:
             with contextlib.suppress(Exception):
-                await asyncio.wait_for(_maybe_await(stop()), CLOSE_TIMEOUT_S)
-        await self.supervisor.stop(self.stop_timeout_s)
+                await asyncio.wait_for(_maybe_await(stop()), left(CLOSE_TIMEOUT_S))
+        await self.supervisor.stop(left(self.stop_timeout_s))
         for task in list(self._bg):
             task.cancel()
-        for name, st in self._sources.items():
-            if st.source is not None:
-                await self._close_source(name, st.source)
+        # Concurrently: three stuck drivers must not cost three timeouts.
+        await asyncio.gather(
+            *(
+                self._close_source(name, st.source, left(CLOSE_TIMEOUT_S))
+                for name, st in self._sources.items()
+                if st.source is not None
+            )
+        )
         if self.status_server is not None:
             with contextlib.suppress(Exception):
-                await asyncio.wait_for(self.status_server.stop(), CLOSE_TIMEOUT_S)
+                await asyncio.wait_for(self.status_server.stop(), left(CLOSE_TIMEOUT_S))
         close = getattr(self.speaker, "close", None)
         if close is not None:
             with contextlib.suppress(Exception):
-                await asyncio.wait_for(_maybe_await(close()), CLOSE_TIMEOUT_S)
+                await asyncio.wait_for(_maybe_await(close()), left(CLOSE_TIMEOUT_S))
         t = self._now()
         self.recorder.write(Status(t, "daemon", "stopped", self._stop_reason))
         self.recorder.close()
@@ -247,9 +281,9 @@ class App:
 
         return run_once
 
-    async def _close_source(self, name: str, src: RecordSource) -> None:
+    async def _close_source(self, name: str, src: RecordSource, timeout_s: float = CLOSE_TIMEOUT_S) -> None:
         try:
-            await asyncio.wait_for(src.close(), CLOSE_TIMEOUT_S)
+            await asyncio.wait_for(src.close(), timeout_s)
         except Exception as e:  # also TimeoutError: the driver is stuck, leave it
             log.warning("closing source %s: %s", name, e or type(e).__name__)
 
@@ -326,9 +360,15 @@ class App:
             self.notifier.watchdog()
 
     async def _fsync_loop(self) -> None:
+        # On a fixed schedule, not "sleep after each fsync", so a slow card cannot stretch the
+        # interval past fsync_interval_s (the power-cut loss bound).
         interval = float(getattr(self.recorder, "fsync_interval_s", 1.0))
+        next_at = time.monotonic()
         while True:
-            await asyncio.sleep(interval)
+            next_at += interval
+            if next_at < time.monotonic():  # an fsync took longer than the interval
+                next_at = time.monotonic()
+            await asyncio.sleep(next_at - time.monotonic())
             begin = getattr(self.recorder, "begin_sync", None)
             if begin is None:
                 self.recorder.sync()
@@ -360,7 +400,12 @@ class App:
         self.recorder.write_line(
             {"t": t, "type": "map", "state": "reloaded", "path": path, "sha256": change.sha256}
         )
-        self._last_t = t
+        old_anchors = getattr(getattr(self.nav, "navmap", None), "anchors", None)
+        new_anchors = getattr(change.navmap, "anchors", None)
+        if old_anchors is not None and new_anchors is not None and list(old_anchors) != list(new_anchors):
+            # Positions are solved against the anchors loaded at start; moving one silently
+            # would make every fix wrong, so say plainly that a restart is needed.
+            log.warning("map %s: the anchors changed; restart uwbnav to position with them", path)
         self._emit(self._call(self.nav.reload_map, t, change.navmap))
 
     # ------------------------------------------------------------------ outputs

@@ -18,6 +18,7 @@ a warning, a malformed line in the middle is skipped and reported with its line 
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Callable, Iterable, Iterator
@@ -75,13 +76,26 @@ def replay(
     map_loader: Callable[[Path], Any] | None = None,
     report: ReplayReport | None = None,
     warn: Callable[[str], None] | None = None,
+    config_sha256: str = "",
 ) -> Iterator[Record]:
-    """Yield every record the Navigator (and the daemon's announcements) produce, in order."""
+    """Yield every record the Navigator (and the daemon's announcements) produce, in order.
+
+    Like the daemon, a Navigator call that raises is reported (with the log line) and skipped,
+    and inputs are fed with non-decreasing ``t`` (a line that goes back in time is clamped, as
+    the daemon clamps). ``config_sha256``: the hash of the config used now; a session header
+    recorded with another config gives a warning, since the replay may then differ. Raises
+    :class:`LogFormatError` when no path holds a single usable line.
+    """
     rep = report if report is not None else ReplayReport()
     catalog = catalog if catalog is not None else getattr(navigator, "catalog", None)
 
     def _warn(msg: str) -> None:
         rep.skipped.append(msg)
+        if warn:
+            warn(msg)
+
+    def _note(msg: str) -> None:
+        rep.warnings.append(msg)
         if warn:
             warn(msg)
 
@@ -92,10 +106,22 @@ def replay(
                 rep.replayed_says.append(say_event(r))
             yield r
 
+    def _call(where: str, fn: Callable[..., Iterable[Record]], *args: Any) -> list[Record]:
+        try:
+            return list(fn(*args))
+        except Exception as e:  # the daemon logs and drops the call; so does its replay
+            _note(f"{where}: the navigator failed ({type(e).__name__}: {e}); call skipped as the daemon did")
+            return []
+
+    paths = list(paths)
     last_t = -math.inf
+    fed_t = -math.inf
+    clamped = False
+    config_warned = False
     for path in paths:
         for lineno, obj in iter_lines(path, _warn):
             rep.lines += 1
+            where = f"{path}:{lineno}"
             kind = obj.get("type", "range")
             t = float(obj["t"])
             last_t = max(last_t, t)
@@ -103,33 +129,50 @@ def replay(
                 try:
                     rec = record_from_dict(obj)
                 except LogFormatError as e:
-                    _warn(f"{path}:{lineno}: {e}; line skipped")
+                    _warn(f"{where}: {e}; line skipped")
                     continue
                 assert rec is not None
+                if rec.t < fed_t:
+                    if not clamped:
+                        _note(f"{where}: time goes back ({rec.t} after {fed_t}); clamped, as the daemon does")
+                        clamped = True
+                    rec = dataclasses.replace(rec, t=fed_t)
+                fed_t = rec.t
                 rep.inputs += 1
-                yield from _out(navigator.feed(rec))
+                yield from _out(_call(where, navigator.feed, rec))
             elif kind == "tick":
                 rep.ticks += 1
-                yield from _out(navigator.tick(t))
+                yield from _out(_call(where, navigator.tick, t))
             elif kind == "ready":
                 yield from _out(ready_says(t, catalog, lang))
             elif kind == "source":
                 yield from _out(source_says(obj, str(getattr(navigator, "state", "")), catalog, lang))
             elif kind == "navigate":
-                yield from _out(navigator.navigate_to(t, str(obj.get("destination", ""))))
+                yield from _out(_call(where, navigator.navigate_to, t, str(obj.get("destination", ""))))
             elif kind == "cancel":
-                yield from _out(navigator.cancel(t))
+                yield from _out(_call(where, navigator.cancel, t))
             elif kind == "map" and obj.get("state") == "reloaded":
-                navmap = _load_recorded_map(obj, map_loader, f"{path}:{lineno}", rep, warn)
+                navmap = _load_recorded_map(obj, map_loader, where, rep, warn)
                 if navmap is not None:
-                    yield from _out(navigator.reload_map(t, navmap))
+                    yield from _out(_call(where, navigator.reload_map, t, navmap))
             elif kind == "say":
                 rep.recorded_says.append(
                     {"t": t, "type": "say", "command": obj.get("command"), "text": obj.get("text")}
                 )
+            elif kind == "session" and config_sha256 and not config_warned:
+                recorded = obj.get("config_sha256")
+                if recorded and recorded != config_sha256:
+                    config_warned = True
+                    _note(
+                        f"{where}: recorded with a different config ({obj.get('config', '?')}); "
+                        "the replay may differ from the run"
+                    )
+    if rep.lines == 0:
+        names = ", ".join(str(p) for p in paths)
+        raise LogFormatError(f"{names}: no usable JSON Lines records (is this a session or range log?)")
     if rep.ticks == 0 and math.isfinite(last_t):
         # A log without tick lines (a plain range log): let the timers run up to its end.
-        yield from _out(navigator.tick(last_t))
+        yield from _out(_call("end of log", navigator.tick, last_t))
 
 
 def _load_recorded_map(

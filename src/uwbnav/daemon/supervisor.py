@@ -17,6 +17,8 @@ import time
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, field
 
+from uwbnav.errors import UwbnavError
+
 log = logging.getLogger(__name__)
 
 #: First retry delay. Short: most faults (a USB-serial re-enumeration, an I2C NACK) clear quickly.
@@ -149,7 +151,6 @@ class Supervisor:
                 st.failures += 1
                 st.last_error = f"{type(err).__name__}: {err}"
                 kind = "failed"
-                log.error("task %s failed: %s", name, st.last_error, exc_info=err)
             elif kicked:
                 kind = "kicked"
             else:
@@ -159,11 +160,25 @@ class Supervisor:
                     self._emit(SupervisorEvent(name, kind, "", None))
                     return
             if st.restart == "never":
+                log.error("task %s %s: %s; not restarted", name, kind, st.last_error, exc_info=err)
                 self._emit(SupervisorEvent(name, "gave_up", st.last_error, None))
                 return
             delay = backoff_s(st.attempt, self.backoff_initial_s, self.backoff_max_s)
+            if err is not None:
+                # The traceback once per streak, and never for our own errors, whose message
+                # already says what to do: a device that stays unplugged would otherwise fill
+                # the journal with the same stack every ten seconds.
+                trace = st.attempt == 0 and not isinstance(err, UwbnavError)
+                log.error(
+                    "task %s failed: %s; restarting in %.1f s",
+                    name,
+                    st.last_error,
+                    delay,
+                    exc_info=err if trace else None,
+                )
+            else:
+                log.warning("task %s %s; restarting in %.1f s", name, kind, delay)
             st.attempt += 1
-            log.warning("task %s %s; restarting in %.1f s", name, kind, delay)
             self._emit(SupervisorEvent(name, kind, st.last_error if kind != "ended" else "", delay))
             await asyncio.sleep(delay)
 

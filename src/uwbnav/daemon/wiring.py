@@ -73,6 +73,9 @@ def build_navigator(cfg: Config, *, navmap: Any = None, catalog: Any = None) -> 
     lang = cfg.daemon.lang
     anchors = build_anchors(cfg, navmap)
     calibration = load_calibration(cfg.uwb.calibration) if cfg.uwb.calibration is not None else None
+    if calibration is not None:
+        for problem in calibration.mismatches(a.id for a in anchors):
+            log.warning("uwb.calibration %s: %s", cfg.uwb.calibration, problem)
     kw: dict[str, Any] = {}
     if "positioning" in cfg.params:
         kw["params"] = cfg.params["positioning"]
@@ -250,6 +253,11 @@ def source_specs(cfg: Config, clock: Clock) -> list[SourceSpec]:
         sec = cfg.sections[section]
         backend = sec["backend"]
         replayed = backend == "replay"
+        if replayed and not Path(sec["replay_path"]).is_file():
+            # Checked here, at start, so a typo is exit 2 and not a source restarting forever.
+            raise ConfigError(
+                f"{cfg.path}: {section}.replay_path = {str(sec['replay_path'])!r}: no such file"
+            )
         stale = sec.get("stale_after_s") if section != "buttons" else None
         specs.append(
             SourceSpec(

@@ -46,8 +46,26 @@ def session_stem(started: dt.datetime) -> str:
 
 
 def dumps(obj: dict[str, Any]) -> str:
-    """One compact JSON line (UTF-8 text kept as is, so Vietnamese prompts stay readable)."""
-    return json.dumps(obj, separators=(",", ":"), ensure_ascii=False)
+    """One compact JSON line (UTF-8 text kept as is, so Vietnamese prompts stay readable).
+
+    A value JSON has no type for (a numpy scalar from a driver, a Path) is converted rather than
+    raised on: one odd field must never cost the line, let alone the source that produced it.
+    """
+    return json.dumps(obj, separators=(",", ":"), ensure_ascii=False, default=_json_default)
+
+
+def _json_default(o: Any) -> Any:
+    item = getattr(o, "item", None)  # numpy scalars and 0-d arrays
+    if callable(item):
+        with contextlib.suppress(Exception):
+            return item()
+    tolist = getattr(o, "tolist", None)  # numpy arrays
+    if callable(tolist):
+        with contextlib.suppress(Exception):
+            return tolist()
+    if isinstance(o, set | frozenset):
+        return sorted(o, key=str)
+    return str(o)
 
 
 class SessionRecorder:
@@ -83,15 +101,33 @@ class SessionRecorder:
         self._last_sync = time.monotonic()
         self._last_t = 0.0
         self._failed = False
-        self.log_dir.mkdir(parents=True, exist_ok=True)
-        self._stem = self._unique_stem(session_stem(self.started))
-        self._open_part()
-        self.enforce_cap()
+        self._stem = session_stem(self.started)
+        try:
+            self.log_dir.mkdir(parents=True, exist_ok=True)
+            self._stem = self._unique_stem(self._stem)
+            self._open_part()
+        except OSError as e:
+            # A read-only or missing card must not keep the helmet from guiding: run without
+            # the black box, and say so loudly (``uwbnav check`` reports it too).
+            self._failed = True
+            self._fh = None
+            log.error(
+                "session log directory %s is not writable (%s); running WITHOUT a session log",
+                self.log_dir,
+                e.strerror or e,
+            )
+        else:
+            self.enforce_cap()
 
     @property
-    def path(self) -> Path:
-        """The part being written now."""
-        return self.paths[-1]
+    def path(self) -> Path | None:
+        """The part being written now (None when the log directory could not be written)."""
+        return self.paths[-1] if self.paths else None
+
+    @property
+    def enabled(self) -> bool:
+        """True while lines are reaching a file."""
+        return self._fh is not None
 
     def _unique_stem(self, stem: str) -> str:
         n, out = 1, stem
@@ -147,19 +183,25 @@ class SessionRecorder:
             log.error("session log %s: write failed (%s); continuing without a log", self.path, e)
         self._failed = True
         self.dropped += 1
-        with contextlib.suppress(OSError):
-            self._fh.close()
+        if self._fh is not None:
+            with contextlib.suppress(OSError):
+                self._fh.close()
         self._fh = None
 
     def rotate(self) -> None:
         """Close this part and start the next one, then enforce the disk cap."""
         self.sync()
-        if self._fh is not None:
+        if self._fh is None:
+            return  # already failed: nothing to rotate
+        try:
             self._fh.close()
+        except OSError as e:
+            self._fail(e)
+            return
+        self._fh = None
         try:
             self._open_part()
         except OSError as e:
-            self._fh = None
             self._fail(e)
             return
         self.enforce_cap()
