@@ -9,13 +9,20 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import socket
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
-from web_support import CHROMIUM, LAUNCH_ARGS, browser_missing, walk_records, write_session
+from web_support import (
+    CHROMIUM,
+    LAUNCH_ARGS,
+    browser_missing,
+    daemon_stderr,
+    free_port,
+    running_daemon,
+    walk_records,
+    write_session,
+)
 
 from uwbnav.web import StatusHub, StatusServer
 
@@ -80,6 +87,13 @@ async def test_live_page_shows_the_walker_moving(chromium, payload, tmp_path):
         page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
         await page.goto(server.url)
         info = await _watch_marker_move(page, tmp_path / "live.png")
+        calib = await page.evaluate(
+            "() => [...document.querySelectorAll('#imukv span span')]"
+            ".map((e) => [e.textContent, getComputedStyle(e).color])"
+        )
+        # the daemon reloads a changed map: the open page fetches and draws the new one
+        server.set_map({**payload, "name": "rearranged"})
+        await page.wait_for_function("() => window.uwbnav.map().name === 'rearranged'", timeout=5_000)
     finally:
         feeder.cancel()
         with contextlib.suppress(asyncio.CancelledError):
@@ -91,6 +105,9 @@ async def test_live_page_shows_the_walker_moving(chromium, payload, tmp_path):
     assert info["say"] in {"Go straight", "Turn right", "You have arrived at window"}
     assert errors == []
     assert hub.stats["frames_sent"] >= 2
+    # health is coloured by value (the synthetic IMU reports mag calibration 2 of 3)
+    ok, warn = "rgb(29, 127, 59)", "rgb(178, 107, 0)"
+    assert calib[:4] == [["sys 3", ok], ["gyro 3", ok], ["accel 3", ok], ["mag 2", warn]]
 
 
 async def test_page_without_token_reports_it(chromium, payload):
@@ -142,52 +159,12 @@ async def test_replay_of_a_session_file_in_uwbnav_view(chromium, tmp_path):
     assert (tmp_path / "replay.png").stat().st_size > 5_000
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-SIM_CONFIG = """
-[daemon]
-state_dir = "{d}/state"
-ready_tone = false
-[map]
-path = "{d}/lab.yaml"
-watch = false
-[uwb]
-backend = "sim"
-[imu]
-backend = "sim"
-[buttons]
-backend = "sim"
-[speech]
-backend = "console"
-[log]
-dir = "{d}/logs"
-[sim]
-speed = 4.0
-pause_s = 1.0
-[status_page]
-enabled = true
-port = {port}
-"""
-
-
 async def test_running_simulated_daemon_serves_the_moving_walker(chromium, tmp_path):
-    from uwbnav.planning.layout import Layout
-
-    repo = Path(__file__).resolve().parents[2]
-    Layout.load(repo / "maps/lab/layout.yaml").save(tmp_path, "lab")
-    port = _free_port()
-    cfg = tmp_path / "sim.toml"
-    cfg.write_text(SIM_CONFIG.format(d=tmp_path.as_posix(), port=port))
-    proc = await asyncio.create_subprocess_exec(
-        sys.executable, "-m", "uwbnav", "run", "--config", str(cfg),
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-    )  # fmt: skip
-    try:
+    port = free_port()
+    async with running_daemon(tmp_path, port) as proc:
         page = await chromium.new_page(viewport={"width": 1200, "height": 800})
+        errors: list[str] = []
+        page.on("pageerror", lambda e: errors.append(str(e)))
         for _ in range(100):  # the daemon needs a moment to load the map and bind
             try:
                 await page.goto(f"http://127.0.0.1:{port}/")
@@ -196,22 +173,20 @@ async def test_running_simulated_daemon_serves_the_moving_walker(chromium, tmp_p
                 if proc.returncode is not None:
                     break
                 await asyncio.sleep(0.2)
-        assert proc.returncode is None, "uwbnav run exited early"
+        assert proc.returncode is None, "uwbnav run exited early: " + daemon_stderr(tmp_path)
         await page.wait_for_function(HAS_MARKER, timeout=20_000)
         start = await page.evaluate("() => window.uwbnav.marker")
         await page.wait_for_function(MOVED, arg=start, timeout=40_000)
+        # the simulated person chooses a goal with the buttons, then a route is drawn
+        await page.wait_for_function("() => !!window.uwbnav.state.plan", timeout=40_000)
         await page.screenshot(path=str(tmp_path / "daemon.png"))
         info = await page.evaluate(
             "() => ({mode: window.uwbnav.mode, anchors: document.querySelectorAll('#anchors tr').length,"
-            " say: document.getElementById('say').textContent})"
+            " say: document.getElementById('say').textContent,"
+            " route: !!window.uwbnav.state.plan, track: window.uwbnav.state.track.length})"
         )
-    finally:
-        proc.terminate()
-        with contextlib.suppress(TimeoutError):
-            await asyncio.wait_for(proc.wait(), 10)
-        if proc.returncode is None:
-            proc.kill()
-            await proc.wait()
     assert info["mode"] == "live" and info["anchors"] == 4
     assert info["say"] != "waiting for the first instruction"
+    assert info["route"] and info["track"] >= 2
+    assert errors == []
     assert (tmp_path / "daemon.png").stat().st_size > 10_000

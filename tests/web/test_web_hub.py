@@ -179,3 +179,19 @@ async def test_close_ends_every_stream_even_with_a_full_queue():
     while (f := await c.get()) is not None:
         frames.append(f)
     assert c.queue.empty()
+
+
+async def test_map_changed_sends_the_new_version_in_the_next_frame_at_once():
+    hub = StatusHub()
+    client = hub.subscribe()
+    (snap,) = _frames(client)
+    assert snap["map_version"] == 0
+    hub.flush()
+    _frames(client)
+    assert hub.flush() == 0  # idle, inside the heartbeat interval
+    hub.map_changed()
+    assert hub.flush() == 1  # no waiting for the heartbeat
+    (frame,) = _frames(client)
+    assert frame["map_version"] == 1 and frame["records"] == []
+    assert hub.snapshot()["map_version"] == 1
+    await hub.close()

@@ -57,7 +57,7 @@ async def test_page_map_and_state(live_server, payload):
         assert f"'sha256-{digest}'" in csp and "connect-src 'self'" in csp
         assert "http://" not in html and "https://" not in html  # no CDN: the Pi is offline
         async with s.get(_base(live_server) + "/api/map") as r:
-            assert await r.json() == payload
+            assert await r.json() == {**payload, "map_version": 0}
         live_server.hub.publish({"t": 1.0, "type": "fix", "x": 2.0, "y": 3.0, "z": 0.0})
         async with s.get(_base(live_server) + "/api/state") as r:
             st = await r.json()
@@ -205,3 +205,19 @@ async def test_a_server_can_be_started_again_on_the_same_hub(payload):
             assert events[0][0] == "snapshot"
         await server.stop()
         await server.stop()  # idempotent
+
+
+async def test_set_map_serves_the_new_map_and_tells_open_streams(live_server, payload):
+    hub = live_server.hub
+    async with aiohttp.ClientSession() as s, s.get(_base(live_server) + "/api/stream") as r:
+        ((_, snap),) = await _read_events(r, 1)
+        assert snap["map_version"] == 0
+        live_server.set_map({**payload, "name": "rearranged"})
+        ((_, update),) = await _read_events(r, 1)  # at once, not at the next heartbeat
+        async with s.get(_base(live_server) + "/api/map") as m:
+            served = await m.json()
+    assert update["map_version"] == 1 == hub.map_version
+    assert served["name"] == "rearranged" and served["map_version"] == 1
+    with pytest.raises(ConfigError, match="map_info"):
+        live_server.set_map(["not", "a", "map"])
+    assert live_server.map_info["name"] == "rearranged"  # the old map stays served

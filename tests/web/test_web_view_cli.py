@@ -88,3 +88,89 @@ def test_map_file_gives_grid_inflation_anchors_and_destinations(tmp_path):
     assert (codes == CELL_INFLATED).sum() > 0  # the default body radius inflates the table
     assert payload["destinations"] == [{"name": "window", "x": 6.0, "y": 6.0}]
     assert [a["id"] for a in payload["anchors"]] == ["A1", "A2", "A3", "A4"]
+
+
+def test_daemon_control_lines_replay_as_the_statuses_the_live_page_showed(tmp_path):
+    s = tmp_path / "s.jsonl"
+    recs = walk_records(duration_s=1.0)
+    write_session(
+        s,
+        [
+            {"t": 99.0, "type": "session", "part": 0},
+            *recs,
+            {"t": 101.0, "type": "tick"},
+            {
+                "t": 101.5,
+                "type": "source",
+                "source": "uwb",
+                "state": "lost",
+                "detail": "no records for 2.0 s",
+            },
+            {"t": 102.0, "type": "map", "state": "rejected", "path": "m.yaml", "reason": "m.pgm: bad size"},
+            {
+                "t": 103.0,
+                "type": "source",
+                "source": "uwb",
+                "state": "ok",
+                "detail": "records again",
+                "was": "lost",
+            },
+        ],
+    )
+    got = load_session(s)
+    assert got[: len(recs)] == recs  # ticks and the header are not records the page draws
+    assert got[len(recs) :] == [
+        {
+            "t": 101.5,
+            "type": "status",
+            "source": "source:uwb",
+            "state": "lost",
+            "detail": "no records for 2.0 s",
+        },
+        {"t": 102.0, "type": "status", "source": "map", "state": "rejected", "detail": "m.pgm: bad size"},
+        {"t": 103.0, "type": "status", "source": "source:uwb", "state": "ok", "detail": "records again"},
+    ]
+
+
+def _room_map(tmp_path):
+    from web_support import ANCHORS, room_grid
+
+    from uwbnav.planning.mapfile import save_map
+    from uwbnav.planning.navmap import Destination, NavMap
+
+    g, _ = room_grid()
+    nm = NavMap(g, 0.1, (0.0, 0.0), [Destination("window", 6.0, 6.0)], [dict(a) for a in ANCHORS])
+    return save_map(nm, tmp_path, "room")
+
+
+def test_view_config_draws_the_daemon_map_with_its_body_radius_and_heading_offset(tmp_path):
+    from uwbnav.web.payload import CELL_INFLATED, rle_decode
+
+    map_path = _room_map(tmp_path)
+    cfgs = {}
+    for radius in (0.2, 0.45):
+        cfg = tmp_path / f"r{radius}.toml"
+        cfg.write_text(
+            f'[map]\npath = "{map_path.as_posix()}"\n[imu]\nheading_offset_deg = -12.5\n'
+            f"[planning]\nbody_radius_m = {radius}\n"
+        )
+        payload, desc = load_map_info(None, cfg)
+        assert desc == str(map_path) and payload["name"] == "room"
+        assert payload["heading_offset_deg"] == -12.5
+        cfgs[radius] = (
+            rle_decode(payload["cells_rle"], payload["rows"] * payload["cols"]) == CELL_INFLATED
+        ).sum()
+    assert 0 < cfgs[0.2] < cfgs[0.45]  # the zone the page shades is the config's, not a default
+
+
+def test_view_config_errors_are_exit_2_naming_the_file(tmp_path):
+    s = tmp_path / "s.jsonl"
+    write_session(s, walk_records(duration_s=1.0))
+    r = _view(str(s), "--config", str(tmp_path / "missing.toml"))
+    assert r.returncode == 2 and "missing.toml" in r.stderr and "Traceback" not in r.stderr
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[map]\npath = "nowhere.yaml"\n')
+    r = _view(str(s), "--config", str(bad))
+    assert r.returncode == 2 and "nowhere.yaml" in r.stderr and "Traceback" not in r.stderr
+    r = _view(str(s), "--config", str(bad), "--map", str(tmp_path / "m.yaml"))
+    assert r.returncode == 2 and "not allowed with" in r.stderr

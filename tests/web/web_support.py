@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
 import json
 import math
 import os
 import shutil
+import socket
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -101,3 +107,78 @@ def write_session(path, records: list[dict]) -> None:
     with open(path, "w", encoding="utf-8") as fh:
         for r in records:
             fh.write(json.dumps(r) + "\n")
+
+
+def free_port() -> int:
+    """A loopback TCP port nobody listens on right now (the daemon's config has no port 0)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+SIM_CONFIG = """
+[daemon]
+state_dir = "{d}/state"
+ready_tone = false
+[map]
+path = "{d}/lab.yaml"
+watch = false
+[uwb]
+backend = "sim"
+[imu]
+backend = "sim"
+[buttons]
+backend = "sim"
+[speech]
+backend = "console"
+[log]
+dir = "{d}/logs"
+[sim]
+speed = 4.0
+pause_s = 1.0
+[status_page]
+enabled = true
+port = {port}
+"""
+
+
+def write_sim_config(directory: Path, port: int) -> Path:
+    """A daemon config on simulated hardware in a copy of maps/lab, status page on ``port``."""
+    from uwbnav.planning.layout import Layout
+
+    repo = Path(__file__).resolve().parents[2]
+    Layout.load(repo / "maps/lab/layout.yaml").save(directory, "lab")
+    cfg = directory / "sim.toml"
+    cfg.write_text(SIM_CONFIG.format(d=directory.as_posix(), port=port))
+    return cfg
+
+
+@contextlib.asynccontextmanager
+async def running_daemon(directory: Path, port: int):
+    """``uwbnav run`` on :func:`write_sim_config` as a subprocess; yields it, stops it after.
+
+    Its stderr goes to ``directory/daemon.err`` (a pipe nobody reads could fill and block it).
+    """
+    cfg = write_sim_config(directory, port)
+    err_path = directory / "daemon.err"
+    with err_path.open("wb") as err:
+        proc = await asyncio.create_subprocess_exec(
+            sys.executable, "-m", "uwbnav", "run", "--config", str(cfg),
+            stdout=subprocess.DEVNULL, stderr=err,
+        )  # fmt: skip
+    try:
+        yield proc
+    finally:
+        if proc.returncode is None:
+            proc.terminate()
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(proc.wait(), 10)
+        if proc.returncode is None:
+            proc.kill()
+            await proc.wait()
+
+
+def daemon_stderr(directory: Path) -> str:
+    """The tail of the daemon's stderr, for a failure message."""
+    path = directory / "daemon.err"
+    return path.read_text(errors="replace")[-2000:] if path.exists() else ""

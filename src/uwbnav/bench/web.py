@@ -1,41 +1,41 @@
-"""``uwbnav bench web``: what the status page costs the daemon's event loop.
+"""``uwbnav bench web``: what the status page costs the real daemon's event loop, 0 vs 5 browsers.
 
-A loop shaped like the daemon's feeds records at the simulator's rates (4 anchors x 10 Hz ranges,
-20 Hz heading, 10 Hz fixes, an instruction every 2 s) into a :class:`StatusHub` served by a real
-:class:`StatusServer`, while 0 or 5 browsers (real SSE clients in a separate process, as phones
-would be) are connected. Per tick it measures the loop latency: how late the tick woke up plus the
-time its publishes took. The figure of merit is ``latency_ratio_5_vs_0`` (target <= 1.10).
-Conditions alternate over several rounds and the median is kept, because timer noise on a
-desktop or a Pi is of the same order as the effect measured.
+The daemon itself runs in this process: :func:`uwbnav.daemon.wiring.build_app` on simulated
+hardware in the bundled lab map (speed 1, the simulated person walking trip after trip), with the
+status page enabled. Once the first trip has started, measurement windows alternate between no
+browser and five (real SSE clients in a separate process, as phones on the Wi-Fi would be). In
+each window a probe timer at 40 Hz inside the daemon's loop records how late it wakes: that is
+the loop latency every daemon timer and sensor read feels, including the guidance tick. The time
+``App.handle`` takes per sensor record (positioning, guidance, session log and the hub's
+``publish``) is reported beside it, and so is the publish cost alone in a tight loop.
+
+The figure of merit is ``latency_ratio_5_vs_0`` (median window mean with 5 clients over the one
+with none; target <= 1.10). Windows alternate because timer noise on a desktop or a Pi is of the
+same order as the effect measured. The clients run on the same machine here, at nice 19 so that
+their own CPU time is not charged to the daemon (on the helmet they are other machines); the
+server side of every stream runs in the daemon's loop and is measured.
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import math
 import multiprocessing as mp
+import os
+import socket
 import statistics
+import tempfile
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from uwbnav.web import StatusHub, StatusServer, map_payload
-
-TICK_HZ = 40.0  # one range per tick: 4 anchors x 10 Hz
-ANCHORS = [
-    {"id": "A1", "x": 0.0, "y": 0.0, "z": 2.4},
-    {"id": "A2", "x": 7.5, "y": 0.0, "z": 2.4},
-    {"id": "A3", "x": 7.5, "y": 7.5, "z": 2.4},
-    {"id": "A4", "x": 0.0, "y": 7.5, "z": 2.4},
-]
-
-
-def _room() -> dict:
-    g = np.zeros((75, 75), dtype=bool)
-    g[0, :] = g[-1, :] = g[:, 0] = g[:, -1] = True
-    g[30:40, 30:45] = True
-    return map_payload(g, g, 0.1, (0.0, 0.0), ANCHORS, [{"name": "window", "x": 6.0, "y": 6.0}], "bench")
+PROBE_HZ = 40.0
+N_CLIENTS = 5
+#: the simulated person needs a few seconds of button presses before the first trip starts
+WARMUP_TIMEOUT_S = 60.0
 
 
 async def _client_streams(url: str, n: int, stop: Any) -> None:
@@ -57,108 +57,191 @@ async def _client_streams(url: str, n: int, stop: Any) -> None:
 
 
 def _clients_main(url: str, n: int, stop: Any) -> None:
-    """Child process: ``n`` browsers reading the stream until ``stop`` is set."""
+    """Child process: ``n`` browsers reading the stream until ``stop`` is set.
+
+    It runs at the lowest CPU priority: on the helmet the browsers are other machines, so their
+    own CPU time must not be charged to the daemon (the server side of every stream still is).
+    """
+    with contextlib.suppress(OSError, AttributeError):
+        os.nice(19)
     asyncio.run(_client_streams(url, n, stop))
 
 
-def _tick_records(k: int, t: float) -> list[dict]:
-    a = ANCHORS[k % 4]
-    x, y = 3.75 + 2.5 * math.cos(t / 5), 3.75 + 2.5 * math.sin(t / 5)
-    out = [{"t": t, "type": "range", "anchor": a["id"], "range_m": math.hypot(a["x"] - x, a["y"] - y)}]
-    if k % 2 == 0:
-        out.append({"t": t, "type": "heading", "yaw_deg": (t * 10) % 360, "calib": [3, 3, 3, 3]})
-    if k % 4 == 0:
-        out.append(
-            {"t": t, "type": "fix", "x": x, "y": y, "z": 1.7, "method": "filter", "anchors": ["A1", "A2", "A3", "A4"],
-             "residual_m": 0.05, "error_m": 0.1, "valid": True, "planar": False, "note": ""}
-        )  # fmt: skip
-    if k % 80 == 0:
-        out.append({"t": t, "type": "say", "command": "go_straight", "text": "Go straight", "priority": 2})
-    return out
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
 
 
-async def _measure(n_clients: int, duration_s: float) -> dict[str, float]:
-    hub = StatusHub(rate_hz=5.0)
-    server = StatusServer(hub, _room(), port=0)
-    await server.start()
-    ctx = mp.get_context("spawn")
-    stop = ctx.Event()
-    proc = None
-    try:
-        if n_clients:
-            proc = ctx.Process(
-                target=_clients_main, args=(f"{server.url}api/stream", n_clients, stop), daemon=True
-            )
-            proc.start()
-            deadline = time.monotonic() + 30
-            while hub.stats["clients"] < n_clients:
-                if time.monotonic() > deadline:
-                    raise RuntimeError("bench web: the client process did not connect")
-                await asyncio.sleep(0.05)
-        loop = asyncio.get_running_loop()
-        period = 1.0 / TICK_HZ
-        lat: list[float] = []
-        cost: list[float] = []
-        n_ticks = int(duration_s * TICK_HZ)
-        cpu0, wall0 = time.process_time(), time.perf_counter()
-        start = loop.time() + period
-        for k in range(n_ticks):
-            due = start + k * period
-            await asyncio.sleep(max(0.0, due - loop.time()))
-            woke = loop.time()
-            recs = _tick_records(k, woke)
-            c0 = time.perf_counter()
-            for r in recs:
-                hub.publish(r)
-            c1 = time.perf_counter()
-            cost.append((c1 - c0) / len(recs))
-            lat.append(max(0.0, woke - due) + (c1 - c0))
-        cpu = (time.process_time() - cpu0) / (time.perf_counter() - wall0)
-        stats = hub.stats
-    finally:
-        stop.set()
-        if proc is not None:
-            proc.join(10)
-            if proc.is_alive():
-                proc.terminate()
-        await server.stop()
+def _config(workdir: Path) -> Any:
+    from uwbnav.daemon.config import config_from_dict
+    from uwbnav.sim.trial import bundled_map
+
+    doc = {
+        "daemon": {"state_dir": str(workdir / "state"), "ready_tone": False},
+        "map": {"path": str(bundled_map("lab")), "watch": False},
+        "uwb": {"backend": "sim"},
+        "imu": {"backend": "sim"},
+        "buttons": {"backend": "sim"},
+        "speech": {"backend": "recording"},  # nothing on stdout but the figures
+        "log": {"dir": str(workdir / "logs")},
+        "sim": {"seed": 1, "speed": 1.0, "pause_s": 3.0},
+        "status_page": {"enabled": True, "port": _free_port(), "rate_hz": 5.0},
+    }
+    return config_from_dict(doc, workdir / "bench.toml")
+
+
+async def _wait(cond, timeout_s: float, what: str) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not cond():
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"bench web: {what} within {timeout_s:g} s")
+        await asyncio.sleep(0.05)
+
+
+def _has_route(hub: Any) -> bool:
+    return any(r.get("type") == "plan" for r in hub.snapshot()["records"])
+
+
+class _Handled:
+    """Wraps ``App.handle`` to time every sensor record the daemon processes."""
+
+    def __init__(self, handle: Any) -> None:
+        self.handle = handle
+        self.seconds: list[float] = []
+
+    def __call__(self, spec: Any, rec: Any) -> None:
+        c0 = time.perf_counter()
+        self.handle(spec, rec)
+        self.seconds.append(time.perf_counter() - c0)
+
+
+async def _window(app: Any, timed: _Handled, duration_s: float) -> dict[str, float]:
+    """Probe the loop for ``duration_s``: wake-up lateness, handle time, CPU."""
+    loop = asyncio.get_running_loop()
+    period = 1.0 / PROBE_HZ
+    lat: list[float] = []
+    timed.seconds.clear()
+    stats0 = app.hub.stats
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    start = loop.time() + period
+    for k in range(int(duration_s * PROBE_HZ)):
+        due = start + k * period
+        await asyncio.sleep(max(0.0, due - loop.time()))
+        lat.append(max(0.0, loop.time() - due))
+    cpu = (time.process_time() - cpu0) / (time.perf_counter() - wall0)
+    stats1 = app.hub.stats
     lat_us = np.asarray(lat) * 1e6
+    handle_us = np.asarray(timed.seconds or [math.nan]) * 1e6
     return {
         "latency_mean_us": float(lat_us.mean()),
+        "latency_p50_us": float(np.percentile(lat_us, 50)),
         "latency_p99_us": float(np.percentile(lat_us, 99)),
-        "publish_us_per_record": float(np.mean(cost) * 1e6),
+        "handle_us_per_record": float(handle_us.mean()),
+        "records_per_s": len(timed.seconds) / duration_s,
         "cpu_fraction": cpu,
-        "frames_sent": stats["frames_sent"],
-        "frames_dropped": stats["frames_dropped"],
+        "frames_sent": stats1["frames_sent"] - stats0["frames_sent"],
+        "frames_dropped": stats1["frames_dropped"] - stats0["frames_dropped"],
     }
 
 
+async def _with_clients(app: Any, timed: _Handled, duration_s: float) -> dict[str, float]:
+    ctx = mp.get_context("spawn")
+    stop = ctx.Event()
+    url = f"{app.status_server.url}api/stream"
+    proc = ctx.Process(target=_clients_main, args=(url, N_CLIENTS, stop), daemon=True)
+    proc.start()
+    try:
+        await _wait(lambda: app.hub.stats["clients"] >= N_CLIENTS, 30.0, "the browsers did not connect")
+        return await _window(app, timed, duration_s)
+    finally:
+        stop.set()
+        await asyncio.get_running_loop().run_in_executor(None, proc.join, 10)
+        if proc.is_alive():
+            proc.terminate()
+        await _wait(lambda: app.hub.stats["clients"] == 0, 15.0, "the browsers did not disconnect")
+
+
+async def _daemon_rounds(rounds: int, duration_s: float) -> tuple[dict[int, list[dict[str, float]]], dict]:
+    from uwbnav.daemon.wiring import build_app
+
+    with tempfile.TemporaryDirectory(prefix="uwbnav-bench-web-") as tmp:
+        app = build_app(_config(Path(tmp)))
+        if app.status_server is None or app.hub is None:
+            raise RuntimeError("bench web: the daemon was built without its status page")
+        timed = _Handled(app.handle)
+        app.handle = timed
+        run = asyncio.create_task(app.run())
+        runs: dict[int, list[dict[str, float]]] = {0: [], N_CLIENTS: []}
+        try:
+            await _wait(lambda: app.ready or run.done(), 30.0, "the daemon was not ready")
+            await _wait(lambda: run.done() or _has_route(app.hub), WARMUP_TIMEOUT_S, "no trip started")
+            for _ in range(rounds):
+                runs[0].append(await _window(app, timed, duration_s))
+                runs[N_CLIENTS].append(await _with_clients(app, timed, duration_s))
+            if run.done():
+                raise RuntimeError("bench web: the daemon stopped during the measurement")
+            final = app.hub.stats
+        finally:
+            app.request_stop("bench done")
+            await run
+    return runs, final
+
+
+def _publish_cost_us(n: int = 20_000) -> float:
+    """``StatusHub.publish`` alone, a tight loop over a daemon-like record mix (µs per record)."""
+    from uwbnav.web import StatusHub
+
+    hub = StatusHub()
+    recs = [
+        {"t": 0.0, "type": "range", "anchor": "A1", "range_m": 3.2},
+        {"t": 0.0, "type": "heading", "yaw_deg": 12.0, "calib": [3, 3, 3, 3]},
+        {"t": 0.0, "type": "fix", "x": 1.0, "y": 2.0, "z": 1.7, "method": "filter", "valid": True},
+    ]
+    c0 = time.perf_counter()
+    for k in range(n):
+        hub.publish(recs[k % 3])
+    return (time.perf_counter() - c0) / n * 1e6
+
+
 def run(quick: bool = False) -> dict:
-    """0 vs 5 connected SSE clients: loop latency, publish cost, CPU, and the ratio 5 : 0."""
-    duration_s = 2.0 if quick else 8.0
-    rounds = 2 if quick else 4
-    runs: dict[int, list[dict[str, float]]] = {0: [], 5: []}
-    for _ in range(rounds):
-        for n in (0, 5):
-            runs[n].append(asyncio.run(_measure(n, duration_s)))
+    """The daemon's loop latency with 0 vs 5 connected SSE clients, and the ratio 5 : 0."""
+    duration_s = 2.0 if quick else 6.0
+    rounds = 2 if quick else 5
+    runs, final = asyncio.run(_daemon_rounds(rounds, duration_s))
 
     def med(n: int, key: str) -> float:
         return float(statistics.median(r[key] for r in runs[n]))
 
     out: dict[str, Any] = {
-        "tick_hz": TICK_HZ,
+        "probe_hz": PROBE_HZ,
         "rate_hz": 5.0,
-        "seconds_per_run": duration_s,
+        "seconds_per_window": duration_s,
         "rounds": rounds,
+        "publish_us_per_record": round(_publish_cost_us(), 3),
     }
-    for n in (0, 5):
+    for n in (0, N_CLIENTS):
         out[f"clients_{n}"] = {
             k: med(n, k)
-            for k in ("latency_mean_us", "latency_p99_us", "publish_us_per_record", "cpu_fraction")
+            for k in (
+                "latency_mean_us",
+                "latency_p50_us",
+                "latency_p99_us",
+                "handle_us_per_record",
+                "records_per_s",
+                "cpu_fraction",
+            )
         }
         out[f"clients_{n}"]["frames_sent"] = int(sum(r["frames_sent"] for r in runs[n]))
         out[f"clients_{n}"]["frames_dropped"] = int(sum(r["frames_dropped"] for r in runs[n]))
     base = out["clients_0"]["latency_mean_us"]
-    out["latency_ratio_5_vs_0"] = out["clients_5"]["latency_mean_us"] / base if base > 0 else math.nan
+    out[f"latency_ratio_{N_CLIENTS}_vs_0"] = (
+        out[f"clients_{N_CLIENTS}"]["latency_mean_us"] / base if base > 0 else math.nan
+    )
+    p50 = out["clients_0"]["latency_p50_us"]
+    out[f"latency_p50_ratio_{N_CLIENTS}_vs_0"] = (
+        out[f"clients_{N_CLIENTS}"]["latency_p50_us"] / p50 if p50 > 0 else math.nan
+    )
     out["target_ratio"] = 1.10
+    out["publish_errors"] = final["publish_errors"] + final["records_rejected"]
     return out

@@ -302,6 +302,9 @@ class App:
                 st.lost = False
                 self._source_event(spec.name, "ok", "records again", was="lost")
         self.recorder.write(rec)
+        # The status page shows raw sensor health (range circles and ages, IMU calibration),
+        # so inputs are published as well as the navigator's outputs.
+        self._publish(rec)
         self._emit(self._call(self.nav.feed, rec))
 
     def _source_event(self, name: str, state: str, detail: str, **extra: Any) -> None:
@@ -403,10 +406,22 @@ class App:
         old_anchors = getattr(getattr(self.nav, "navmap", None), "anchors", None)
         new_anchors = getattr(change.navmap, "anchors", None)
         if old_anchors is not None and new_anchors is not None and list(old_anchors) != list(new_anchors):
-            # Positions are solved against the anchors loaded at start; moving one silently
-            # would make every fix wrong, so say plainly that a restart is needed.
-            log.warning("map %s: the anchors changed; restart uwbnav to position with them", path)
+            # The navigator re-anchors positioning (fixes restart); worth a line in the journal.
+            log.warning("map %s: the anchors changed; positioning restarts with the new ones", path)
         self._emit(self._call(self.nav.reload_map, t, change.navmap))
+        if self.status_server is not None and hasattr(self.status_server, "set_map"):
+            try:
+                from uwbnav.web import navmap_payload
+
+                self.status_server.set_map(
+                    navmap_payload(
+                        change.navmap,
+                        getattr(self.nav.planner, "inflated", None),
+                        heading_offset_deg=getattr(self.nav, "heading_offset_deg", 0.0),
+                    )
+                )
+            except Exception:  # the page is a convenience; guidance must go on
+                log.exception("status page: could not publish the reloaded map")
 
     # ------------------------------------------------------------------ outputs
 

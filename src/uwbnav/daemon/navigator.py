@@ -105,6 +105,12 @@ class Navigator:
         self._imu_lost = False
         self._imu_calib: tuple[int, int, int, int] | None = None
         self.counters: dict[str, int] = {}
+        # Guidance looks ahead along the user's heading on the planner's clearance of the current
+        # map (a bound method: it follows map reloads by itself).
+        set_clearance = getattr(guide, "set_clearance", None)
+        clearance_at = getattr(planner, "clearance_at", None)
+        if callable(set_clearance) and callable(clearance_at):
+            set_clearance(clearance_at)
 
     # ------------------------------------------------------------------ time
 
@@ -210,6 +216,9 @@ class Navigator:
             if anchor not in self._missing_anchors and t - last > ANCHOR_MISSING_S:
                 self._missing_anchors.add(anchor)
                 out.append(Status(t, f"anchor:{anchor}", "lost", f"no range for {t - last:.1f} s"))
+                # Said once, calmly: the position may well stay valid on the other anchors, and
+                # the guide speaks "position lost" itself if it does not.
+                out.append(self._say(t, "anchor_lost", Priority.INFO, anchor=anchor))
         if self.last_heading is not None and not self._imu_lost and t - self.last_heading.t > HEADING_STALE_S:
             self._imu_lost = True
             out.append(Status(t, "imu", "lost", f"no heading for {t - self.last_heading.t:.1f} s"))
@@ -374,11 +383,49 @@ class Navigator:
         if self.state == "navigating" and fix is not None:
             self.planner.move_start((fix.x_m, fix.y_m))
         changed, result = self.planner.update_map(navmap)
+        out.extend(self._adopt_anchors(t, navmap))
         self.navmap = navmap
+        if hasattr(self.selector, "set_destinations"):
+            self.selector.set_destinations(navmap.destinations)
         out.append(Status(t, "map", "reloaded", f"{changed} cells changed"))
         if self.state == "navigating" and result is not None and changed:
             out.extend(self._adopt(t, result, "map_change"))
         return self._note(out)
+
+    def _adopt_anchors(self, t: float, navmap: Any) -> list[Record]:
+        """Re-anchor positioning when a reloaded map moved its anchors.
+
+        Fixes solved against stale anchor coordinates would be silently wrong, so the
+        positioner is rebuilt with the new ones (same method and tunables) -- but only when its
+        anchors came from the map; anchors given separately (``map.anchors``) stay.
+        """
+        old = [dict(a) for a in getattr(self.navmap, "anchors", ()) or ()]
+        new = [dict(a) for a in getattr(navmap, "anchors", ()) or ()]
+        pos = self.positioner
+        if old == new or not new or not hasattr(pos, "anchors"):
+            return []
+        from uwbnav.positioning import anchors_from_dicts
+
+        try:
+            if [(a.id, a.x_m, a.y_m, a.z_m) for a in pos.anchors] != [
+                (a.id, a.x_m, a.y_m, a.z_m) for a in anchors_from_dicts(old, "previous map")
+            ]:
+                return []
+            anchors = anchors_from_dicts(new, str(getattr(navmap, "path", "new map")))
+            self.positioner = type(pos)(
+                anchors,
+                method=pos.method,
+                tag_height_m=pos.tag_height_m,
+                calibration=pos.calibration,
+                params=pos.params,
+            )
+        except ValueError as e:  # AnchorError: keep positioning on the old anchors
+            log.warning("map reload: new anchors unusable (%s); positioning keeps the old ones", e)
+            return [Status(t, "map", "anchors_rejected", str(e))]
+        self.last_fix = self.last_valid_fix = None
+        self._last_range_t.clear()
+        self._missing_anchors.clear()
+        return [Status(t, "positioning", "restarted", f"anchors changed: {', '.join(a.id for a in anchors)}")]
 
     def _where_am_i(self, t: float) -> list[Record]:
         if self.state == "navigating":

@@ -149,6 +149,7 @@ class StatusHub:
         self._latest_t: float | None = None
         self._latest_mono = 0.0
         self._clients: set[StatusClient] = set()
+        self.map_version = 0  # bumped by map_changed(); every frame carries it
         self._pump_task: asyncio.Task[None] | None = None
         self._seq = 0
         self._last_frame_mono = 0.0
@@ -230,6 +231,15 @@ class StatusHub:
         except Exception:
             self._errors += 1
 
+    def map_changed(self) -> None:
+        """The map was replaced (the daemon reloaded it): the pages fetch ``/api/map`` again.
+
+        The next frame goes out at once (not at the next heartbeat) and carries the new
+        ``map_version``; :meth:`StatusServer.set_map` calls this.
+        """
+        self.map_version += 1
+        self._last_frame_mono = -math.inf
+
     @property
     def stats(self) -> dict[str, int]:
         """Counters: ``clients``, ``frames_sent``, ``frames_dropped`` and what ``publish`` ignored."""
@@ -254,7 +264,8 @@ class StatusHub:
         return self._latest_t + (time.monotonic() - self._latest_mono)
 
     def snapshot(self) -> dict[str, Any]:
-        """The whole current state as ``{"now", "records"}``: replaying ``records`` rebuilds it."""
+        """The whole current state as ``{"now", "map_version", "records"}``: replaying ``records``
+        rebuilds it."""
         recs: list[dict[str, Any]] = [slim_fix(f) for f in self._track if f is not self._fix]
         for r in (self._fix, self._heading, self._plan, self._button):
             if r is not None:
@@ -264,7 +275,7 @@ class StatusHub:
         recs.extend(self._says)
         recs.extend(self._others.values())
         recs.sort(key=_t_of)  # stable: the track stays in publish order within equal times
-        return {"now": self.now(), "records": recs}
+        return {"now": self.now(), "map_version": self.map_version, "records": recs}
 
     # ---- the browser side -----------------------------------------------------------------
 
@@ -343,7 +354,8 @@ class StatusHub:
         self._last_frame_mono = mono
         if not self._clients:
             return 0
-        frame = self._frame_bytes("update", {"now": self.now(), "records": records})
+        body = {"now": self.now(), "map_version": self.map_version, "records": records}
+        frame = self._frame_bytes("update", body)
         snap: bytes | None = None
         reached = 0
         for c in self._clients:

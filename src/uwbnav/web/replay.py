@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from uwbnav.errors import LogFormatError
-from uwbnav.logs import LogReport, iter_log
+from uwbnav.logs import LogReport, iter_objects
+from uwbnav.records import Status, record_from_dict
 from uwbnav.web.hub import StatusHub
 from uwbnav.web.payload import navmap_payload
 from uwbnav.web.server import StatusServer
@@ -25,19 +26,47 @@ from uwbnav.web.server import StatusServer
 MAX_SESSION_RECORDS = 500_000
 
 
+def control_status(obj: dict[str, Any]) -> dict[str, Any] | None:
+    """The status record the live page got for one of the daemon's control lines, or ``None``.
+
+    Live, the daemon publishes a source going silent, failing or coming back as
+    ``Status("source:<name>", state)`` and a rejected map as ``Status("map", "rejected")``, but it
+    logs them as ``source`` / ``map`` lines; replay turns them back so both pages show the same.
+    """
+    kind = obj.get("type")
+    if kind == "source":
+        source, state = f"source:{obj.get('source')}", obj.get("state")
+    elif kind == "map":
+        source, state = "map", obj.get("state")
+    else:
+        return None
+    detail = obj.get("detail", obj.get("reason", ""))
+    return Status(float(obj["t"]), source, str(state), "" if detail is None else str(detail)).to_dict()
+
+
+def _session_record(obj: dict[str, Any]) -> dict[str, Any] | None:
+    rec = record_from_dict(obj)
+    if rec is not None:
+        return rec.to_dict()
+    return control_status(obj)
+
+
 def load_session(path: str | Path, *, warn: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
     """The records of a session log as dicts, in file order; damaged lines are skipped with ``warn``.
+
+    The daemon's ``source`` and ``map`` lines become the ``status`` records the live page showed
+    (:func:`control_status`); other lines of unknown type (``tick``, ``ready``, ...) are left out.
 
     :raises LogFormatError: the file cannot be read or holds no usable record.
     """
     report = LogReport(str(path))
     out: list[dict[str, Any]] = []
-    for rec in iter_log(path, report=report, warn=warn):
+    for _, rec in iter_objects(path, report=report, warn=warn, convert=_session_record):
         if len(out) >= MAX_SESSION_RECORDS:
             if warn:
                 warn(f"{path}: more than {MAX_SESSION_RECORDS} records; the rest is not shown")
             break
-        out.append(rec.to_dict())
+        out.append(rec)
     if not out:
         raise LogFormatError(f"{path}: no usable records ({report.lines} lines read)")
     return out

@@ -121,11 +121,26 @@ class StatusServer:
         self._port_req = port
         self._port: int | None = None
         self._runner: web.AppRunner | None = None
-        self._map_bytes = encode_json(map_info).encode()
+        self._map_bytes = b""
+        self._encode_map()
         self._session_bytes = encode_json({"records": session}).encode() if session is not None else None
         self._page, self._csp = _load_page()
         self._allowed_hosts = LOOPBACK_NAMES | {host.lower()}
         self._streams: set[asyncio.Task[Any]] = set()
+
+    def _encode_map(self) -> None:
+        self._map_bytes = encode_json({**self.map_info, "map_version": self.hub.map_version}).encode()
+
+    def set_map(self, map_info: dict) -> None:
+        """Serve a new map payload (the daemon reloaded its map); open pages fetch it at once.
+
+        :raises ConfigError: ``map_info`` is not a dict (the old map stays served).
+        """
+        if not isinstance(map_info, dict):
+            raise ConfigError(f"status page map_info must be a dict, got {type(map_info).__name__}")
+        self.map_info = map_info
+        self.hub.map_changed()
+        self._encode_map()
 
     @property
     def port(self) -> int:
