@@ -2,14 +2,23 @@
 
 from __future__ import annotations
 
+import asyncio
 import errno
+import itertools
 import json
-import math
+import logging
+import struct
 
 import pytest
 
 from uwbnav.drivers import bno055_registers as reg
-from uwbnav.drivers.bno055 import CALIBRATION_FILE, LOST_AFTER_FAILURES, Bno055Source, probe_bno055
+from uwbnav.drivers.bno055 import (
+    CALIBRATION_FILE,
+    LOST_AFTER_FAILURES,
+    STATUS_PERIOD_S,
+    Bno055Source,
+    probe_bno055,
+)
 from uwbnav.drivers.fake_smbus import FakeBno055, FakeSMBus
 from uwbnav.errors import ConfigError, DeviceNotFound
 from uwbnav.records import Heading
@@ -75,13 +84,14 @@ async def test_heading_follows_chip_and_wraps(tmp_path):
 
 async def test_saves_offsets_once_fully_calibrated_and_restores_them(tmp_path):
     bus, chip = FakeSMBus.with_bno055(calib=(3, 3, 3, 3))
-    chip.learned_offsets = bytes([0xF0, 0xFF, 0x10, 0, 3, 0, *range(40, 56)])
+    chip.learned_offsets = struct.pack("<11h", -16, 16, 3, -200, 150, 40, 1, -2, 0, 1000, 640)
     src = make_source(bus, tmp_path)
     await take(src, 3)
     await src.close()
     doc = json.loads((tmp_path / CALIBRATION_FILE).read_text())
     assert doc["offsets"] == list(chip.learned_offsets)
     assert doc["calib"] == [3, 3, 3, 3]
+    assert (doc["chip"], doc["bus"], doc["address"]) == ("bno055", 1, 0x28)
     assert src.health.counters["calibration_saved"] == 1
     assert chip.mode_name == "ndof"  # back in fusion after the CONFIG-mode read
 
@@ -97,14 +107,101 @@ async def test_saves_offsets_once_fully_calibrated_and_restores_them(tmp_path):
     assert len(offset_writes) == 1
 
 
-async def test_bad_calibration_file_is_ignored_with_a_count(tmp_path):
-    (tmp_path / CALIBRATION_FILE).write_text('{"offsets": [1, 2, 3]}')
+GOOD_OFFSETS = list(struct.pack("<11h", -16, 16, 3, -200, 150, 40, 1, -2, 0, 1000, 640))
+
+
+@pytest.mark.parametrize(
+    ("content", "why"),
+    [
+        ('{"offsets": [1, 2, 3]}', "list of 22 bytes"),
+        ('{"offsets": [1, 2', "not JSON"),
+        ("", "not JSON"),
+        ("[]", "list of 22 bytes"),
+        (json.dumps({"chip": "mpu9250", "offsets": GOOD_OFFSETS}), "chip 'mpu9250'"),
+        (json.dumps({"chip": "bno055", "address": 0x29, "offsets": GOOD_OFFSETS}), "at address 0x29"),
+        (json.dumps({"chip": "bno055", "bus": 3, "offsets": GOOD_OFFSETS}), "at bus 3"),
+        (json.dumps({"offsets": [255] * 18 + [0xFF, 0x7F, 0, 0]}), "radii"),
+        (json.dumps({"offsets": [0] * 6 + [0x00, 0x80] + [0] * 14}), "magnetometer offsets"),
+    ],
+    ids=[
+        "short",
+        "truncated",
+        "empty",
+        "not-object",
+        "other-chip",
+        "other-address",
+        "other-bus",
+        "radius",
+        "mag-offset",
+    ],
+)
+async def test_bad_calibration_file_is_ignored_with_a_clear_log(tmp_path, caplog, content, why):
+    (tmp_path / CALIBRATION_FILE).write_text(content)
+    bus, chip = FakeSMBus.with_bno055(yaw_deg=12.0)
+    src = make_source(bus, tmp_path)
+    with caplog.at_level(logging.WARNING, logger="uwbnav.drivers.bno055"):
+        recs = await take(src, 1)
+    await src.close()
+    assert recs[0].yaw_deg == pytest.approx(12.0, abs=0.07)
+    assert not chip.offsets_restored
+    assert src.health.counters["calibration_file_bad"] == 1
+    msgs = [r.getMessage() for r in caplog.records]
+    assert any(CALIBRATION_FILE in m and why in m for m in msgs), msgs
+
+
+async def test_older_file_without_identity_keys_still_restores(tmp_path):
+    (tmp_path / CALIBRATION_FILE).write_text(json.dumps({"offsets": GOOD_OFFSETS}))
     bus, chip = FakeSMBus.with_bno055()
     src = make_source(bus, tmp_path)
-    recs = await take(src, 1)
+    await take(src, 1)
     await src.close()
-    assert recs and not chip.offsets_restored
-    assert src.health.counters["calibration_file_bad"] == 1
+    assert chip.offsets == bytes(GOOD_OFFSETS) and src.health.counters["calibration_restored"] == 1
+
+
+async def test_offsets_the_chip_refuses_do_not_block_the_start(tmp_path):
+    (tmp_path / CALIBRATION_FILE).write_text(json.dumps({"chip": "bno055", "offsets": GOOD_OFFSETS}))
+    bus, chip = FakeSMBus.with_bno055(yaw_deg=250.0)
+    chip.reject_offsets = True
+    src = make_source(bus, tmp_path)
+    rec = await asyncio.wait_for(anext(aiter(src)), 5.0)
+    await src.close()
+    assert rec.yaw_deg == pytest.approx(250.0, abs=0.07)
+    assert src.health.counters["calibration_rejected"] == 1
+    assert src.health.counters["cold_starts"] == 1 and "reconnects" not in src.health.counters
+    assert chip.mode_name == "ndof"
+
+
+async def test_unwritable_state_dir_only_costs_the_saved_file(tmp_path):
+    blocker = tmp_path / "not-a-dir"
+    blocker.write_text("a file where the state directory should be")
+    bus, _chip = FakeSMBus.with_bno055(yaw_deg=5.0, calib=(3, 3, 3, 3))
+    src = make_source(bus, blocker)
+    recs = await take(src, 3)
+    await src.close()
+    assert len(recs) == 3 and src.health.state == "closed"
+    assert src.health.counters["calibration_save_failed"] == 1
+    assert "calibration_saved" not in src.health.counters
+
+
+async def test_calibration_file_option_overrides_the_state_dir(tmp_path):
+    where = tmp_path / "elsewhere" / "helmet-imu.json"
+    bus, _chip = FakeSMBus.with_bno055(calib=(3, 3, 3, 3))
+    src = make_source(bus, tmp_path, calibration_file=where)
+    await take(src, 2)
+    await src.close()
+    assert where.is_file() and not (tmp_path / CALIBRATION_FILE).exists()
+
+
+async def test_warm_start_requires_degrees_and_normal_power(tmp_path):
+    bus, chip = FakeSMBus.with_bno055(yaw_deg=180.0)
+    chip.regs[reg.OPR_MODE] = reg.MODES["ndof"]
+    chip.regs[reg.UNIT_SEL] = 0x04  # Euler in radians: someone else configured the chip
+    src = make_source(bus, tmp_path)
+    rec = (await take(src, 1))[0]
+    await src.close()
+    assert src.health.counters.get("warm_starts", 0) == 0 and src.health.counters["cold_starts"] == 1
+    assert chip.regs[reg.UNIT_SEL] == reg.UNIT_SEL_DEFAULT
+    assert rec.yaw_deg == pytest.approx(180.0, abs=0.07)
 
 
 async def test_errno_121_is_retried_without_losing_samples(tmp_path):
@@ -132,8 +229,6 @@ async def test_disconnect_goes_degraded_then_lost_then_recovers(tmp_path):
     chip.disconnect()
     chip.yaw_deg = 100.0
     # drive the source while disconnected: it yields nothing, so watch its health from outside
-    import asyncio
-
     task = asyncio.ensure_future(anext(it))
     for _ in range(2000):
         await asyncio.sleep(0.001)
@@ -154,16 +249,17 @@ async def test_disconnect_goes_degraded_then_lost_then_recovers(tmp_path):
 
 async def test_brownout_reset_is_detected_and_chip_reconfigured(tmp_path):
     bus, chip = FakeSMBus.with_bno055(yaw_deg=200.0, calib=(3, 3, 3, 3))
-    src = make_source(bus, tmp_path, axis_remap="P4")
-    await take(src, 2)
+    # a clock that moves a quarter of the status period per reading: status reads come every few samples
+    ticks = itertools.count()
+    src = make_source(bus, tmp_path, axis_remap="P4", clock=lambda: next(ticks) * STATUS_PERIOD_S / 4)
+    it = aiter(src)
+    for _ in range(2):
+        await anext(it)
     saved = (tmp_path / CALIBRATION_FILE).exists()
     chip.brownout()
     assert chip.mode_name == "config"
-    import asyncio
-
     # after the reset the chip reads CONFIG mode; the driver notices on its next status read
-    src._next_status_t = -math.inf
-    rec = await asyncio.wait_for(anext(aiter(src)), 5.0)
+    rec = await asyncio.wait_for(anext(it), 5.0)
     await src.close()
     assert saved
     assert src.health.counters["chip_resets"] == 1

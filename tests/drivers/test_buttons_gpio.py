@@ -9,7 +9,7 @@ import pytest
 from gpiozero.pins.mock import MockFactory
 
 from uwbnav.drivers.buttons import GpioButtonPanel
-from uwbnav.errors import ConfigError, DeviceError
+from uwbnav.errors import ConfigError, DeviceError, DeviceNotFound
 from uwbnav.records import ButtonEvent
 
 
@@ -74,7 +74,9 @@ async def test_contact_bounce_gives_one_press(factory):
 
 
 async def test_long_press_is_a_hold_and_not_also_a_press(factory):
-    panel = GpioButtonPanel(bounce_s=0.01, hold_s=0.15, pin_factory=factory)
+    # hold_s leaves a wide margin over the 30 ms short press below, so a loaded machine cannot turn it
+    # into a hold; nothing here compares wall-clock durations
+    panel = GpioButtonPanel(bounce_s=0.01, hold_s=0.4, pin_factory=factory)
     it, task = await started(panel)
     pin = factory.pin(22)
     pin.drive_low()
@@ -153,3 +155,51 @@ def test_bad_configuration_is_rejected():
         GpioButtonPanel({"select": 17, "start": "GPIO17"})
     with pytest.raises(ConfigError, match="hold_s"):
         GpioButtonPanel(hold_s=0.1)
+
+
+async def test_buttons_are_independent_a_hold_on_one_and_a_press_on_another(factory):
+    panel = GpioButtonPanel(bounce_s=0.01, hold_s=0.4, pin_factory=factory)
+    it, task = await started(panel)
+    select, start = factory.pin(17), factory.pin(27)
+    select.drive_low()  # held down throughout
+    start.drive_low()
+    await asyncio.sleep(0.03)
+    start.drive_high()
+    first = await next_event(it, task)
+    second = await next_event(it)
+    select.drive_high()
+    await asyncio.sleep(0.03)
+    assert [(e.button, e.action) for e in (first, second)] == [("start", "press"), ("select", "hold")]
+    assert first.t <= second.t
+    assert panel.health.counters["press"] == 1 and panel.health.counters["hold"] == 1
+    await panel.close()
+
+
+async def test_press_in_progress_at_close_emits_nothing(factory):
+    panel = GpioButtonPanel(bounce_s=0.01, hold_s=0.15, pin_factory=factory)
+    _it, task = await started(panel)
+    pin = factory.pin(22)
+    pin.drive_low()
+    await asyncio.sleep(0.03)  # settled: the hold timer is running
+    await panel.close()
+    await asyncio.sleep(0.2)  # past hold_s: the cancelled timer must not fire
+    with pytest.raises(StopAsyncIteration):
+        await asyncio.wait_for(task, 1.0)
+    assert "hold" not in panel.health.counters
+    assert panel.health.state == "closed"
+
+
+async def test_missing_pin_library_is_device_not_found_with_the_fix(monkeypatch):
+    import importlib.util
+
+    from gpiozero import Device
+
+    if importlib.util.find_spec("lgpio") is not None:
+        pytest.skip("lgpio is installed here, so the factory would load")
+    # what the systemd unit sets; gpiozero raises ImportError for it instead of falling back
+    monkeypatch.setenv("GPIOZERO_PIN_FACTORY", "lgpio")
+    monkeypatch.setattr(Device, "pin_factory", None)
+    panel = GpioButtonPanel()
+    with pytest.raises(DeviceNotFound, match=r"'lgpio' cannot be loaded.*python3-lgpio"):
+        await anext(aiter(panel))
+    await panel.close()

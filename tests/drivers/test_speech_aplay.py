@@ -1,7 +1,8 @@
 """AplaySpeaker with its real queue, renderer and subprocess logic; `aplay` replaced by a stand-in.
 
 The stand-in is a shell script that logs "start <file>" and "term <file>" and "plays" for as
-long as the file ``play_s`` next to it says, so a test can hold an utterance and cut it.
+long as the file ``play_s`` next to it says, so a test can hold an utterance and cut it. Its TERM
+trap is installed before it logs "start", so a cut that follows at once is always logged.
 """
 
 from __future__ import annotations
@@ -21,8 +22,8 @@ from uwbnav.records import Priority, Say
 PLAYER = """#!/bin/sh
 dir=$(dirname "$0")
 for last; do :; done
-echo "start $last" >> "$dir/log"
 trap 'echo "term $last" >> "$dir/log"; exit 143' TERM
+echo "start $last" >> "$dir/log"
 if [ -f "$dir/fail" ]; then echo "aplay: main:831: audio open error: No such device" >&2; exit 1; fi
 sleep "$(cat "$dir/play_s" 2>/dev/null || echo 0)" &
 wait $!
@@ -178,3 +179,37 @@ async def test_real_aplay_without_sound_card_degrades_not_crashes(tmp_path):
     # on a machine with a sound card this plays three beeps and stays healthy
     assert sp.health.state in ("silent", "tones-only")
     await sp.close()
+
+
+@pytest.mark.audio
+async def test_misspelt_voice_goes_tones_only_and_says_why(tmp_path, player, caplog):
+    cache = tmp_path / "cache"
+    sp = AplaySpeaker(cache_dir=cache, voices={"vi": "vietnamse"}, player=(str(player),), pre_tone=False)
+    sp.prerender({"go_straight": "Đi thẳng", "turn_left": "Rẽ trái"}, "vi")
+    await sp.start()
+    assert sp.health.state == "tones-only"
+    assert "vietnamse" in sp.health.detail and "does not exist" in sp.health.detail
+    assert any("tones-only" in r.getMessage() for r in caplog.records)
+    sp.say(say("turn_left", "Rẽ trái"), "vi")
+    await sp.wait_idle()
+    await sp.close()
+    started = [line for line in log_lines(player) if line.startswith("start")]
+    assert started == ["start " + str(cache / "tones" / "notify.wav")]
+
+
+@pytest.mark.audio
+async def test_phrase_that_cannot_be_rendered_still_makes_a_sound(tmp_path, player):
+    cache = tmp_path / "cache"
+    sp = AplaySpeaker(
+        cache_dir=cache, voices={"en": "en", "xx": "zz-none"}, player=(str(player),), pre_tone=False
+    )
+    sp.prerender({"go_straight": "Go straight"}, "en")
+    await sp.start()
+    assert sp.health.state == "ok"
+    sp.say(say("position_lost", "Stop", Priority.SAFETY), "xx")  # not in the cache, cannot be rendered
+    sp.say(say("go_straight", "Go straight", Priority.INFO), "en")
+    await sp.wait_idle()
+    await sp.close()
+    started = [line.split(" ", 1)[1] for line in log_lines(player) if line.startswith("start")]
+    assert started == [str(cache / "tones" / "alert.wav"), wav(cache, "en", "Go straight")]
+    assert sp.health.counters["render_errors"] == 1 and sp.health.counters["spoken_as_tone"] == 1

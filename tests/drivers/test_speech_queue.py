@@ -82,3 +82,12 @@ def test_tone_priorities():
     q.push_tone("arrived")
     q.push_tone("alert")
     assert drain(q) == ["tone:alert", "tone:arrived", "tone:confirm", "tone:ready"]
+
+
+def test_arrival_drops_queued_turns_but_keeps_information():
+    q = UtteranceQueue()
+    q.push_say(say("turn_left", Priority.TURN), "en")
+    q.push_say(say("distance_goal", Priority.INFO), "en")
+    res = q.push_say(say("arrived", Priority.ARRIVAL), "en")
+    assert [u.label for u in res.replaced] == ["say:turn_left"]
+    assert drain(q) == ["say:arrived", "say:distance_goal"]

@@ -177,9 +177,15 @@ def _bno055(cfg: Config, clock: Clock) -> RecordSource:
     from uwbnav.drivers.bno055 import Bno055Source
 
     i = cfg.imu
-    state_dir = i.calibration_file.parent if i.calibration_file is not None else cfg.state_dir
     return Bno055Source(
-        i.i2c_bus, i.address, state_dir=state_dir, mode=i.mode, rate_hz=i.rate_hz, clock=clock
+        i.i2c_bus,
+        i.address,
+        state_dir=cfg.state_dir,
+        calibration_file=i.calibration_file,
+        axis_remap=i.axis_remap,
+        mode=i.mode,
+        rate_hz=i.rate_hz,
+        clock=clock,
     )
 
 

@@ -33,6 +33,7 @@ import json
 import logging
 import math
 import os
+import struct
 import time
 from collections.abc import AsyncIterator, Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -85,6 +86,10 @@ class _Glitch(Exception):
 
 class _ChipReset(OSError):
     """The chip answers but is no longer in the configured mode: it reset behind our back."""
+
+
+class _OffsetsRejected(OSError):
+    """The saved calibration bytes were written but read back different: the chip refuses them."""
 
 
 def _default_smbus_factory(bus: int) -> SMBusLike:
@@ -175,6 +180,10 @@ class Bno055:
         self.write_checked(reg.OPR_MODE, mode, mask=0x0F, what="OPR_MODE")
         self.sleep(MODE_SWITCH_S)
 
+    def units_and_power(self) -> tuple[int, int]:
+        """(UNIT_SEL, PWR_MODE) as the chip holds them now."""
+        return self.read(reg.UNIT_SEL)[0], self.read(reg.PWR_MODE)[0] & 0x03
+
     def axis_map(self) -> tuple[int, int]:
         config, sign = self.read(reg.AXIS_MAP_CONFIG, 2)
         return config & 0x3F, sign & 0x07
@@ -208,7 +217,7 @@ class Bno055:
         self._xfer(lambda: self.smbus.write_i2c_block_data(self.address, reg.OFFSETS_START, data))
         back = self.read(reg.OFFSETS_START, reg.OFFSETS_LEN)
         if back != bytes(offsets):
-            raise OSError(errno.EIO, "BNO055 calibration offsets did not read back as written")
+            raise _OffsetsRejected(errno.EIO, "BNO055 calibration offsets did not read back as written")
 
     def read_offsets(self, resume_mode: int) -> bytes:
         """The 22 calibration bytes; switches to CONFIG for the read and back to ``resume_mode``."""
@@ -241,8 +250,27 @@ class Bno055:
 
 
 # -- calibration file ---------------------------------------------------------------------------
-def load_calibration(path: Path) -> bytes | None:
-    """The saved 22 offset bytes, ``None`` if there is no file. :class:`CalibrationError` if malformed."""
+def _offsets_implausible(offsets: bytes) -> str:
+    """Why 22 offset bytes cannot come from a calibrated BNO055 ("" if they can).
+
+    Datasheet §3.6.4 limits: magnetometer offsets ±6400 LSB, accelerometer radius ±1000,
+    magnetometer radius ±960. A file that breaks them was corrupted or written by something else.
+    """
+    v = struct.unpack("<11h", offsets)
+    if any(abs(m) > 6400 for m in v[3:6]):
+        return f"magnetometer offsets {list(v[3:6])} exceed ±6400"
+    if abs(v[9]) > 1000 or abs(v[10]) > 960:
+        return f"radii accel {v[9]} / mag {v[10]} exceed ±1000 / ±960"
+    return ""
+
+
+def load_calibration(path: Path, *, bus: int | None = None, address: int | None = None) -> bytes | None:
+    """The saved 22 offset bytes, ``None`` if there is no file.
+
+    :class:`CalibrationError` if the file is malformed, holds values no BNO055 reports, names
+    another chip, or was saved for a chip at another ``bus``/``address`` than the one given
+    (keys ``chip``, ``bus``, ``address`` are checked when present, so older files still load).
+    """
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -260,14 +288,38 @@ def load_calibration(path: Path) -> bytes | None:
         or not all(isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 255 for v in offsets)
     ):
         raise CalibrationError(f"{path}: key 'offsets' must be a list of {reg.OFFSETS_LEN} bytes (0..255)")
+    chip = doc.get("chip", "bno055")
+    if chip != "bno055":
+        raise CalibrationError(f"{path}: saved for chip {chip!r}, not a bno055")
+    for key, want in (("bus", bus), ("address", address)):
+        got = doc.get(key)
+        if want is not None and got is not None and got != want:
+            shown = (lambda v: f"0x{v:02x}" if isinstance(v, int) else repr(v)) if key == "address" else repr
+            raise CalibrationError(
+                f"{path}: saved for the BNO055 at {key} {shown(got)}, this one is at {shown(want)}; "
+                "delete the file to recalibrate"
+            )
+    why = _offsets_implausible(bytes(offsets))
+    if why:
+        raise CalibrationError(f"{path}: key 'offsets' is not a BNO055 calibration profile: {why}")
     return bytes(offsets)
 
 
-def save_calibration(path: Path, offsets: bytes, *, calib: tuple[int, int, int, int], mode: str) -> None:
+def save_calibration(
+    path: Path,
+    offsets: bytes,
+    *,
+    calib: tuple[int, int, int, int],
+    mode: str,
+    bus: int | None = None,
+    address: int | None = None,
+) -> None:
     """Write the offsets atomically (a crash mid-write leaves the old file)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    doc = {
+    doc: dict[str, Any] = {
         "chip": "bno055",
+        "bus": bus,
+        "address": address,
         "offsets": list(offsets),
         "calib": list(calib),
         "mode": mode,
@@ -285,6 +337,7 @@ class Bno055Source(RecordSource):
     :param bus: I2C bus number (``/dev/i2c-<bus>``; 3 for a bit-banged ``i2c-gpio`` bus).
     :param address: 7-bit address, 0x28 on most breakouts (0x29 with ADR high).
     :param state_dir: where ``bno055-calibration.json`` lives; ``None`` disables persistence.
+    :param calibration_file: another path for the calibration file (overrides ``state_dir``).
     :param axis_remap: placement preset "P0".."P7" or a raw ``(AXIS_MAP_CONFIG, AXIS_MAP_SIGN)`` pair.
     :param mode: fusion mode: "ndof" (absolute, magnetometer), "imu" (relative, no magnetometer),
         "compass", "m4g", "ndof_fmc_off".
@@ -303,6 +356,7 @@ class Bno055Source(RecordSource):
         address: int = 0x28,
         *,
         state_dir: Path | None,
+        calibration_file: Path | None = None,
         axis_remap: str | tuple[int, int] = "P1",
         mode: str = "ndof",
         rate_hz: float = 20.0,
@@ -322,13 +376,18 @@ class Bno055Source(RecordSource):
         self.mode = reg.resolve_mode(mode)
         self.axis_map = reg.resolve_axis_remap(axis_remap)
         self.period_s = 1.0 / rate_hz
-        self.calibration_path = Path(state_dir) / CALIBRATION_FILE if state_dir is not None else None
+        if calibration_file is not None:
+            self.calibration_path: Path | None = Path(calibration_file)
+        else:
+            self.calibration_path = Path(state_dir) / CALIBRATION_FILE if state_dir is not None else None
         self.smbus_factory = smbus_factory or _default_smbus_factory
         self.sleep = sleep
         self.backoff_s = backoff_s
         self.calib: tuple[int, int, int, int] | None = None
         self.last_status: dict[str, int] = {}
         self.saved_this_run = False
+        #: set when the chip refused the saved offsets: later cold starts do without them
+        self._offsets_rejected = False
         self._smbus: SMBusLike | None = None
         self._chip: Bno055 | None = None
         self._closed = False
@@ -340,17 +399,27 @@ class Bno055Source(RecordSource):
 
     # -- blocking side (runs in the I2C thread) ---------------------------------------------------
     def _restore_offsets(self) -> bytes | None:
-        if self.calibration_path is None:
+        if self.calibration_path is None or self._offsets_rejected:
             return None
         try:
-            return load_calibration(self.calibration_path)
+            return load_calibration(self.calibration_path, bus=self.bus_number, address=self.address)
         except CalibrationError as exc:
             log.warning("ignoring saved calibration: %s", exc)
             self.health.count("calibration_file_bad")
             return None
 
     def _connect(self) -> str:
-        """Open, identify and configure; returns "warm" or "cold". Blocking."""
+        """Open, identify and configure; returns "warm" or "cold". Blocking.
+
+        On any failure the bus is closed again, so the caller never samples a half-configured chip.
+        """
+        try:
+            return self._connect_once()
+        except BaseException:
+            self._disconnect()
+            raise
+
+    def _connect_once(self) -> str:
         self._disconnect()
         self._smbus = open_bus(self.smbus_factory, self.bus_number)
         chip = Bno055(
@@ -363,13 +432,31 @@ class Bno055Source(RecordSource):
                 f"device at 0x{self.address:02x} on /dev/i2c-{self.bus_number} has chip id 0x{chip_id:02x}, "
                 f"not a BNO055 (0xa0): check [imu] address"
             )
-        if chip.mode() == self.mode and chip.axis_map() == self.axis_map:
+        if chip.mode() == self.mode and chip.axis_map() == self.axis_map and self._units_ok(chip):
             return "warm"
         offsets = self._restore_offsets()
-        chip.configure(self.mode, self.axis_map, offsets)
+        try:
+            chip.configure(self.mode, self.axis_map, offsets)
+        except _OffsetsRejected:
+            # a profile the chip will not hold would fail every cold start: run uncalibrated instead
+            log.warning(
+                "BNO055 refused the saved calibration from %s; starting without it (it will be "
+                "saved again once the chip is fully calibrated)",
+                self.calibration_path,
+            )
+            self.health.count("calibration_rejected")
+            self._offsets_rejected = True
+            offsets = None
+            chip.configure(self.mode, self.axis_map, None)
         if offsets is not None:
             self.health.count("calibration_restored")
         return "cold"
+
+    @staticmethod
+    def _units_ok(chip: Bno055) -> bool:
+        """Degrees and normal power, as a cold start sets them (bit 7 only flips the pitch sign)."""
+        unit_sel, pwr_mode = chip.units_and_power()
+        return unit_sel & 0x17 == reg.UNIT_SEL_DEFAULT & 0x17 and pwr_mode == reg.PWR_MODE_NORMAL
 
     def _disconnect(self) -> None:
         if self._smbus is not None:
@@ -405,18 +492,31 @@ class Bno055Source(RecordSource):
         assert self.calibration_path is not None and self.calib is not None
         offsets = chip.read_offsets(self.mode)
         try:
-            save_calibration(self.calibration_path, offsets, calib=self.calib, mode=self.mode_name)
+            save_calibration(
+                self.calibration_path,
+                offsets,
+                calib=self.calib,
+                mode=self.mode_name,
+                bus=self.bus_number,
+                address=self.address,
+            )
         except OSError as exc:
             log.warning("cannot save BNO055 calibration to %s: %s", self.calibration_path, exc)
             self.health.count("calibration_save_failed")
         else:
             log.info("BNO055 fully calibrated; offsets saved to %s", self.calibration_path)
             self.health.count("calibration_saved")
+            self._offsets_rejected = False  # the chip just produced these: a re-init may use them
         self.saved_this_run = True  # once per start, even if the disk refused: no retry storm
 
     # -- async side -----------------------------------------------------------------------------
     async def _run(self, fn: Callable[..., Any], *args: Any) -> Any:
         return await asyncio.get_running_loop().run_in_executor(self._executor, fn, *args)
+
+    async def _drop_link(self) -> None:
+        """Close the bus so the next round reopens it and re-initialises the chip."""
+        if not self._closed:  # after close() the executor is gone and close() released the bus
+            await self._run(self._disconnect)
 
     def _plausible_jump(self, heading: float) -> bool:
         """False for a single unconfirmed jump > 90° (a flipped high bit); two in a row are real."""
@@ -463,8 +563,9 @@ class Bno055Source(RecordSource):
                     self.health.count("reconnects")
                     self._set_state(
                         "lost",
-                        f"no answer from 0x{self.address:02x} on /dev/i2c-{self.bus_number} ({exc}); "
-                        f"check wiring and `i2cdetect -y {self.bus_number}`; retrying in {backoff:.1f} s",
+                        f"cannot start the BNO055 at 0x{self.address:02x} on /dev/i2c-{self.bus_number} "
+                        f"({exc}); check wiring and `i2cdetect -y {self.bus_number}`; "
+                        f"retrying in {backoff:.1f} s",
                     )
                     await asyncio.sleep(backoff)
                     backoff = min(backoff * 2, self.backoff_s[1])
@@ -481,16 +582,20 @@ class Bno055Source(RecordSource):
             except _Glitch as exc:
                 self.health.count("glitches")
                 self._fail(f"implausible sample: {exc}")
+                if self.health.state == "lost":
+                    await self._drop_link()  # a second of garbage: start the chip afresh
             except _ChipReset as exc:
                 self.health.count("chip_resets")
                 self._failures = max(self._failures, DEGRADED_AFTER_FAILURES - 1)
                 self._fail(f"{exc.strerror}; re-initialising")
-                await self._run(self._disconnect)
+                await self._drop_link()
             except OSError as exc:
                 self._fail(f"I2C error: {exc}")
                 if self.health.state == "lost" or exc.errno not in TRANSIENT_ERRNOS:
-                    await self._run(self._disconnect)  # reopen the bus and re-initialise the chip
+                    await self._drop_link()
             else:
+                if self._closed:
+                    break
                 if self._plausible_jump(heading):
                     self._last_heading = heading
                     self._failures = 0

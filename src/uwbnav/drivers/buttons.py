@@ -17,7 +17,9 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import os
 import time
+import warnings
 from collections.abc import AsyncIterator, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -102,30 +104,55 @@ class GpioButtonPanel(RecordSource):
     def _open(self) -> None:
         try:
             from gpiozero import Button  # hardware library: imported only when the panel is opened
-            from gpiozero.exc import BadPinFactory, GPIOPinInUse, GPIOZeroError, PinInvalidPin
+            from gpiozero.exc import (
+                BadPinFactory,
+                GPIOPinInUse,
+                GPIOZeroError,
+                PinFactoryFallback,
+                PinInvalidPin,
+            )
         except ImportError as exc:
             raise DeviceNotFound(f"gpiozero is not installed: {exc}") from exc
-        try:
-            for name, pin in self.pins.items():
-                btn = Button(pin, pull_up=True, bounce_time=None, pin_factory=self.pin_factory)
-                btn.when_pressed = lambda n=name: self._from_thread(n, True)
-                btn.when_released = lambda n=name: self._from_thread(n, False)
-                self._devices[name] = btn
-        except BadPinFactory as exc:
-            self._release()
-            raise DeviceNotFound(
-                f"no GPIO pin factory works here ({exc}); on a Pi install python3-lgpio and set "
-                "GPIOZERO_PIN_FACTORY=lgpio, on a PC use the sim buttons backend"
-            ) from exc
-        except GPIOPinInUse as exc:
-            self._release()
-            raise DeviceError(f"[buttons] {name} pin {pin} is already in use: {exc}") from exc
-        except (PinInvalidPin, ValueError) as exc:
-            self._release()
-            raise ConfigError(f"[buttons] {name} pin {pin!r} is not a usable GPIO: {exc}") from exc
-        except GPIOZeroError as exc:
-            self._release()
-            raise DeviceError(f"[buttons] cannot open {name} on pin {pin}: {exc}") from exc
+        fix = (
+            "on a Pi install python3-lgpio and set GPIOZERO_PIN_FACTORY=lgpio and LG_WD to a writable "
+            "directory; on a PC use the sim buttons backend"
+        )
+        # gpiozero reports each pin library it skips as a warning on stderr; collect them so the
+        # reasons go into our message or the log instead (a silent fallback is HARDWARE.md §0.7)
+        with warnings.catch_warnings(record=True) as skipped:
+            warnings.simplefilter("always", PinFactoryFallback)
+            try:
+                for name, pin in self.pins.items():
+                    btn = Button(pin, pull_up=True, bounce_time=None, pin_factory=self.pin_factory)
+                    btn.when_pressed = lambda n=name: self._from_thread(n, True)
+                    btn.when_released = lambda n=name: self._from_thread(n, False)
+                    self._devices[name] = btn
+            except BadPinFactory as exc:
+                self._release()
+                why = "; ".join(str(w.message) for w in skipped) or str(exc)
+                raise DeviceNotFound(f"no GPIO pin factory works here ({why}); {fix}") from exc
+            except ImportError as exc:
+                # GPIOZERO_PIN_FACTORY names a library that is not installed (it raises, no fallback)
+                self._release()
+                chosen = os.environ.get("GPIOZERO_PIN_FACTORY", "the default")
+                raise DeviceNotFound(f"GPIO pin factory {chosen!r} cannot be loaded ({exc}); {fix}") from exc
+            except GPIOPinInUse as exc:
+                self._release()
+                raise DeviceError(f"[buttons] {name} pin {pin} is already in use: {exc}") from exc
+            except (PinInvalidPin, ValueError) as exc:
+                self._release()
+                raise ConfigError(f"[buttons] {name} pin {pin!r} is not a usable GPIO: {exc}") from exc
+            except GPIOZeroError as exc:
+                self._release()
+                raise DeviceError(f"[buttons] cannot open {name} on pin {pin}: {exc}") from exc
+            except Exception as exc:
+                # pin libraries raise their own types (lgpio.error when it cannot create its FIFO)
+                self._release()
+                raise DeviceError(
+                    f"[buttons] cannot open {name} on pin {pin}: {type(exc).__name__}: {exc}; {fix}"
+                ) from exc
+        for w in skipped:
+            log.warning("buttons: gpiozero %s", w.message)
 
     def _release(self) -> None:
         for btn in self._devices.values():

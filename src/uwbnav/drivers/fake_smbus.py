@@ -17,6 +17,7 @@ missing ACK. :class:`FakeBno055` models what the driver relies on:
 * SYS_TRIGGER RST_SYS resets every register (offsets and calibration are lost) and NACKs the
   next :attr:`boot_nacks` transactions while "booting"; :meth:`brownout` does the same unasked.
 * Faults to inject: :meth:`fail_next` (``OSError`` with any errno, default 121),
+  :attr:`reject_offsets` (offset writes do not stick),
   :meth:`glitch_next` (flips bit 7 of one byte of the next block reads, the Pi's clock-stretch
   symptom), :meth:`disconnect` / :meth:`reconnect`, a seeded random :attr:`fail_rate`.
 
@@ -30,6 +31,7 @@ from __future__ import annotations
 
 import errno
 import random
+import struct
 from collections.abc import Callable, Iterable
 
 from uwbnav.drivers import bno055_registers as reg
@@ -53,10 +55,13 @@ class FakeBno055:
         self.roll_deg = 0.0
         self.pitch_deg = 0.0
         self.calib = calib
-        #: the 22 offset bytes the chip reports once calibrated by motion (tests may set them)
-        self.learned_offsets: bytes = bytes(range(1, reg.OFFSETS_LEN + 1))
+        #: the 22 offset bytes the chip reports once calibrated by motion (tests may set them):
+        #: accel (-12, 25, -8), mag (-150, 320, 45), gyro (-1, 2, 0), radii 1000 / 720
+        self.learned_offsets: bytes = struct.pack("<11h", -12, 25, -8, -150, 320, 45, -1, 2, 0, 1000, 720)
         self.boot_nacks = 3
         self.fail_rate = 0.0
+        #: the chip does not hold written offsets (they read back as before): a fault to inject
+        self.reject_offsets = False
         self.resets = 0
         self._rng = random.Random(0)
         self._fail_queue: list[int] = []
@@ -190,6 +195,8 @@ class FakeBno055:
             if not in_config:
                 return
             if r == reg.AXIS_MAP_CONFIG and not reg.axis_map_valid(value):
+                return
+            if self.reject_offsets and reg.OFFSETS_START <= r < reg.OFFSETS_START + reg.OFFSETS_LEN:
                 return
             self.regs[r] = value
             if r == reg.OFFSETS_START + reg.OFFSETS_LEN - 1:

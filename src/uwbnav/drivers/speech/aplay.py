@@ -25,7 +25,7 @@ from pathlib import Path
 
 from uwbnav.drivers.speech.queue import DEFAULT_MAX_LEN
 from uwbnav.drivers.speech.render import ENGINES, RenderWorker
-from uwbnav.drivers.speech.speaker import STOP_GRACE_S, Speaker
+from uwbnav.drivers.speech.speaker import PRIORITY_TONE, STOP_GRACE_S, Speaker
 from uwbnav.drivers.speech.tones import write_all_tones
 from uwbnav.errors import SpeechError
 from uwbnav.records import Say
@@ -83,6 +83,7 @@ class AplaySpeaker(Speaker):
         self._player_failures = 0
         self._player_missing = False
         self._tts_error = ""
+        self._last_render_error = ""
         self._procs: set[asyncio.subprocess.Process] = set()
 
     # -- health ---------------------------------------------------------------------------------
@@ -119,14 +120,25 @@ class AplaySpeaker(Speaker):
             self._update_health()
             return
         self._worker = RenderWorker(self.cache_dir, rate_wpm=self.rate_wpm, engines=self.engines)
-        await asyncio.to_thread(self._worker.ready.wait, self.render_timeout_s)
+        started = await asyncio.to_thread(self._worker.ready.wait, self.render_timeout_s)
+        if not started and "espeak-ng" in self.engines and self.engines[0] != "espeak-ng":
+            # the engine hangs in its constructor (pyttsx3 #126); leave that thread, use the CLI
+            log.warning("TTS engine did not start within %.0f s; using espeak-ng", self.render_timeout_s)
+            self._worker.close()
+            self._worker = RenderWorker(self.cache_dir, rate_wpm=self.rate_wpm, engines=("espeak-ng",))
+            await asyncio.to_thread(self._worker.ready.wait, self.render_timeout_s)
         if self._worker.engine_name is None:
             errors = "; ".join(f"{k}: {v}" for k, v in self._worker.engine_errors.items())
-            self._go_tones_only(f"no TTS engine: {errors or 'none configured'}")
+            self._go_tones_only(f"no TTS engine: {errors or 'none started in time'}")
         else:
+            rendered = 0
             for _key, text, lang in self._phrases:
-                if self._speech_ok:
-                    await self._render(text, lang)
+                if self._speech_ok and await self._render(text, lang) is not None:
+                    rendered += 1
+            if self._phrases and rendered == 0 and self._speech_ok:
+                # nothing of the catalog can be said (wrong voice, broken espeak-ng data): say so
+                # once and use tones, instead of failing quietly on every instruction
+                self._go_tones_only(f"no phrase could be rendered: {self._last_render_error}")
         self._update_health()
 
     def _go_tones_only(self, why: str) -> None:
@@ -160,6 +172,7 @@ class AplaySpeaker(Speaker):
             return None
         except Exception as exc:
             self.render_failures[f"{voice}:{text}"] = str(exc)
+            self._last_render_error = str(exc)
             self.health.count("render_errors")
             log.warning("cannot render %r with voice %s: %s", text, voice, exc)
             return None
@@ -235,7 +248,9 @@ class AplaySpeaker(Speaker):
         path = await self._render(say.text, lang)
         if path is None:
             self.health.count("spoken_as_tone")
-            return  # the pre-tone (or, tones-only, the priority tone) already told the user something
+            if not self.pre_tone:  # with a pre-tone the user already heard that something changed
+                await self._play_tone(PRIORITY_TONE[say.priority])
+            return
         await self._run_player(path)
 
     async def _shutdown(self) -> None:

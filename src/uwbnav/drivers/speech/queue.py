@@ -10,6 +10,8 @@ Rules (issue 4, HARDWARE.md §7):
   lost" twice in a row); a tone already queued is not queued twice.
 * A SAFETY utterance **pre-empts** whatever non-safety utterance is playing, and drops the queued
   TURN instructions: they were computed before the situation that made us say "stop".
+* An ARRIVAL utterance drops the queued TURN instructions too (a "turn left" after "you have
+  arrived" is wrong guidance), but waits for the one playing.
 * The queue is bounded; when full the least urgent, oldest entry goes first.
 """
 
@@ -87,7 +89,7 @@ class UtteranceQueue:
                 return False
             if item.priority == Priority.TURN and u.priority == Priority.TURN:
                 return True
-            if item.priority == Priority.SAFETY and u.priority == Priority.TURN:
+            if item.priority in (Priority.SAFETY, Priority.ARRIVAL) and u.priority == Priority.TURN:
                 return True
             return u.priority == item.priority and u.say.command == say.command
 

@@ -108,6 +108,17 @@ class _DropLine:
         return getattr(self._target, name)
 
 
+def _voice_names(voices: Any) -> set[str]:
+    """Every spelling espeak-ng accepts for the installed voices: ``gmw/en``, ``en``, ``en-gb``, ..."""
+    names: set[str] = set()
+    for v in voices or ():
+        vid = str(getattr(v, "id", "")).lower()
+        names.update({vid, vid.rsplit("/", 1)[-1], str(getattr(v, "name", "")).lower()})
+        names.update(str(lang).lower() for lang in getattr(v, "languages", None) or ())
+    names.discard("")
+    return names
+
+
 class _Pyttsx3:
     name = "pyttsx3"
 
@@ -115,8 +126,17 @@ class _Pyttsx3:
         import pyttsx3  # TTS library: imported only in the render thread that owns the engine
 
         self.engine = pyttsx3.init()
+        try:
+            self.known_voices = _voice_names(self.engine.getProperty("voices"))
+        except Exception:  # a driver that cannot list voices: skip the check rather than the engine
+            self.known_voices = set()
 
     def render(self, text: str, voice: str, rate_wpm: int, out: Path) -> None:
+        # pyttsx3 ignores a voice espeak does not know and speaks with the previous one: Vietnamese
+        # text read by the English voice, with no error. Refuse instead (the CLI then says why).
+        base = voice.split("+", 1)[0].lower()
+        if self.known_voices and base not in self.known_voices:
+            raise SpeechError(f"pyttsx3 has no voice {voice!r} (`espeak-ng --voices` lists them)")
         self.engine.setProperty("voice", voice)
         self.engine.setProperty("rate", rate_wpm)
         old = sys.stdout
