@@ -38,7 +38,7 @@ def test_every_phrase_guidance_and_selection_use_exists(cat):
 def test_paper_prompts(cat):
     assert cat.text("go_straight", "en") == "Go straight."
     assert cat.text("rotate_left", "vi") == "Quay trái."
-    assert cat.text("arrived", "en", destination="Kitchen") == "Arrived at Kitchen."
+    assert cat.text("arrived", "en", destination="Kitchen") == "Arrived at goal: Kitchen."
 
 
 def test_numbers_follow_the_language(cat):
@@ -59,7 +59,7 @@ def test_fixed_phrases_have_no_fields(cat):
 
 def test_renderings_cover_field_values(cat):
     r = dict((text, key) for key, text in cat.renderings("en", destination=["Door"], distance=[3.0]))
-    assert r["Arrived at Door."] == "arrived"
+    assert r["Arrived at goal: Door."] == "arrived"
     assert r["In 3 metres, turn left."] == "turn_ahead_left"
     assert "Go straight." in r
     assert not any("o'clock" in t for t in r)  # where_am_i needs {clock}: not given, left out

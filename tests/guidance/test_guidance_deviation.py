@@ -12,7 +12,10 @@ from hypothesis import strategies as st
 from uwbnav.frames import deviation_deg
 from uwbnav.guidance import COMMANDS, GuidanceParams, classify
 
-P = GuidanceParams()  # straight 15, rotate 120, hysteresis 8
+# The paper's Fig. 5 table: straight 15, rotate 120, no slight band; hysteresis 8.
+P = GuidanceParams(straight_deg=15.0, slight_deg=0.0, rotate_deg=120.0, hysteresis_deg=8.0)
+PAPER_COMMANDS = ("go_straight", "turn_left", "turn_right", "rotate_left", "rotate_right")
+D = GuidanceParams()  # the defaults: straight 10, slight to 45, rotate beyond 95, hysteresis 4
 
 
 @pytest.mark.parametrize(
@@ -62,7 +65,7 @@ def test_every_degree_around_the_circle():
         else:
             assert c in ("rotate_left", "rotate_right"), d
         seen.append(c)
-    assert set(seen) == set(COMMANDS)
+    assert set(seen) == set(PAPER_COMMANDS)
 
 
 @pytest.mark.parametrize(
@@ -120,7 +123,7 @@ def test_jitter_on_a_threshold_does_not_flip_flop(threshold):
 
 
 def test_without_hysteresis_the_same_jitter_flips():
-    p0 = GuidanceParams(hysteresis_deg=0.0)
+    p0 = GuidanceParams(straight_deg=15.0, slight_deg=0.0, rotate_deg=120.0, hysteresis_deg=0.0)
     prev, changes = None, 0
     for i in range(200):
         c = classify(15.0 + 5.0 * math.sin(i * 1.7), prev, p0)
@@ -136,10 +139,10 @@ def test_non_finite_deviation_is_refused():
         classify(math.inf, "go_straight", P)
 
 
-@given(st.floats(-720, 720), st.sampled_from([None, *COMMANDS]))
+@given(st.floats(-720, 720), st.sampled_from([None, *PAPER_COMMANDS]))
 def test_result_is_always_a_command_and_side_is_right(dev, prev):
     c = classify(dev, prev, P)
-    assert c in COMMANDS
+    assert c in PAPER_COMMANDS
     w = deviation_deg(dev, 0.0)
     if abs(w) < P.straight_deg - P.hysteresis_deg:
         assert c == "go_straight"
@@ -152,3 +155,58 @@ def test_result_is_always_a_command_and_side_is_right(dev, prev):
 def test_hysteresis_is_idempotent(dev):
     c = classify(dev, None, P)
     assert classify(dev, c, P) == c
+
+
+@pytest.mark.parametrize(
+    ("dev", "expected"),
+    [
+        (0.0, "go_straight"),
+        (10.0, "go_straight"),
+        (10.01, "slight_right"),
+        (-30.0, "slight_left"),
+        (45.0, "slight_right"),
+        (45.01, "turn_right"),
+        (-95.0, "turn_left"),
+        (-95.01, "rotate_left"),
+        (180.0, "rotate_right"),
+    ],
+)
+def test_default_table_has_a_slight_band(dev, expected):
+    assert classify(dev, None, D) == expected
+
+
+@pytest.mark.parametrize(
+    ("prev", "dev", "expected"),
+    [
+        ("go_straight", 14.0, "go_straight"),  # 10 + 4 hysteresis
+        ("go_straight", 14.01, "slight_right"),
+        ("slight_right", 6.0, "slight_right"),
+        ("slight_right", 5.99, "go_straight"),
+        ("slight_right", 49.0, "slight_right"),
+        ("slight_right", 49.01, "turn_right"),
+        ("turn_right", 41.0, "turn_right"),
+        ("turn_right", 40.99, "slight_right"),
+        ("slight_left", 20.0, "slight_right"),  # the other side is never held
+    ],
+)
+def test_slight_band_hysteresis(prev, dev, expected):
+    assert classify(dev, prev, D) == expected
+
+
+@given(st.floats(-720, 720), st.sampled_from([None, *COMMANDS]))
+def test_default_result_side_is_right(dev, prev):
+    c = classify(dev, prev, D)
+    assert c in COMMANDS
+    w = deviation_deg(dev, 0.0)
+    if D.straight_deg + D.hysteresis_deg < abs(w) < 170.0:
+        assert c.endswith("right") == (w > 0)
+
+
+def test_slight_band_must_sit_between_straight_and_rotate():
+    from uwbnav.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="slight_deg"):
+        GuidanceParams(slight_deg=8.0)
+    with pytest.raises(ConfigError, match="slight_deg"):
+        GuidanceParams(slight_deg=93.0)
+    assert GuidanceParams(slight_deg=0.0).slight_deg == 0.0

@@ -94,10 +94,10 @@ def test_category_change_needs_dwell():
     g, _ = start()
     w = Walk(g)
     w.run(1.0, (0.0, 0.0), 0.0)
-    w.run(0.3, (0.0, 0.0), 40.0)  # a short glance right: shorter than dwell_s
+    w.run(0.1, (0.0, 0.0), 60.0)  # a glance right: shorter than dwell_s
     w.run(1.0, (0.0, 0.0), 0.0)
     assert w.log == []
-    w.run(1.0, (0.0, 0.0), 40.0)  # looking right for good: target is to the left
+    w.run(1.0, (0.0, 0.0), 60.0)  # looking right for good: target is to the left
     assert [c for _, c in w.log] == ["turn_left"]
     # held for dwell_s, plus the moment the head-turn rate takes to settle below turning_rate_dps
     assert P.dwell_s - 0.06 <= w.log[0][0] - 2.3 <= P.dwell_s + 0.3
@@ -105,31 +105,59 @@ def test_category_change_needs_dwell():
 
 def test_heading_jitter_on_threshold_does_not_chatter():
     g, _ = start()
-    w = Walk(g).run(20.0, (0.0, 0.0), lambda t: 15.0 + 6.0 * ((-1) ** round(t * 20)))
-    assert [c for _, c in w.log].count("turn_left") == 0
+    jitter = P.hysteresis_deg - 1.0
+    w = Walk(g).run(20.0, (0.0, 0.0), lambda t: P.straight_deg + jitter * ((-1) ** round(t * 20)))
+    assert [c for _, c in w.log].count("slight_left") == 0
     assert len(w.log) <= 2  # reassurance only
 
 
-def test_no_prompts_while_turning_then_early_stop_cue():
+def test_a_nudge_not_carried_out_is_repeated_at_the_interval_only():
+    g, out = start(heading=25.0)  # target 25° to the left: "slight left", and the user stands
+    assert says(out)[0] == "slight_left"
+    w = Walk(g).run(12.0, (0.0, 0.0), 25.0)
+    times = [t for t, c in w.log if c == "slight_left"]
+    assert times == pytest.approx([5.0, 10.0], abs=0.06)
+
+
+def test_turning_on_the_spot_ends_with_stop_then_go_straight():
     g, out = start(heading=180.0)  # rotate_right: target behind
     assert says(out)[0] == "rotate_right"
     w = Walk(g)
-    # the user rotates right at 60°/s from 180° to 360°: passing 120° of deviation
-    # changes the category to turn_right, which must not be said while turning
+    # the user rotates right at 60°/s from 180° to 360° where they stand: passing 95° of
+    # deviation changes the category to a turn, which must not be said while turning
     w.run(3.0, (0.0, 0.0), lambda t: min(180.0 + 60.0 * t, 360.0))
     cmds = [c for _, c in w.log]
-    assert cmds == ["go_straight"]
-    # the stop cue comes before the deviation reaches the straight band (anticipation)
+    # turning on the spot, the cue is "stop" (setting off at a guessed angle is what hurts) and
+    # it comes early by the reaction time, before the deviation reaches the straight band
+    assert cmds == ["stop"]
     t_cue = w.log[0][0]
-    assert 180.0 + 60.0 * t_cue < 360.0 - (P.straight_deg - P.hysteresis_deg)
+    assert 180.0 + 60.0 * t_cue < 360.0 - P.straight_deg
+    assert w.out[[isinstance(o, Say) for o in w.out].index(True)].priority == Priority.SAFETY
+    # standing still and facing the target: sent off straight ahead
+    w.run(1.5, (0.0, 0.0), 0.0)
+    assert [c for _, c in w.log] == ["stop", "go_straight"]
 
 
-def test_user_who_stops_short_hears_the_turn_again_soon():
+def test_walking_turn_gets_the_early_go_straight_cue():
+    g, _ = start(heading=0.0)
+    w = Walk(g).run(1.0, lambda t: (0.0, 0.8 * t), 0.0)  # walking north on the route
+    assert w.log == []
+    # the user veers right while walking; told to turn left, they turn back at 45°/s
+    w.run(1.0, lambda t: (0.0, 0.8 * t), 50.0)
+    assert [c for _, c in w.log] == ["turn_left"]
+    w.run(2.0, lambda t: (0.0, 0.8 * t), lambda t: max(0.0, 50.0 - 45.0 * (t - 2.0)))
+    cue = [(t, c) for t, c in w.log if c != "goal_distance"]
+    assert [c for _, c in cue] == ["turn_left", "go_straight"]
+    t_cue = cue[1][0]
+    assert 50.0 - 45.0 * (t_cue - 2.0) > P.straight_deg  # early: before the heading is right
+
+
+def test_user_who_stops_short_hears_a_direction_again_soon():
     g, _ = start(heading=90.0)  # turn_left
     w = Walk(g)
     w.run(1.0, (0.0, 0.0), lambda t: 90.0 - 45.0 * t)  # turns 45° left, stops at 45°
     w.run(3.0, (0.0, 0.0), 45.0)
-    t_rep = [t for t, c in w.log if c == "turn_left"]
+    t_rep = [t for t, c in w.log if c in ("turn_left", "slight_left")]
     assert t_rep and t_rep[0] < P.repeat_interval_s  # not the full 5 s
 
 
@@ -187,7 +215,7 @@ def test_arrival_needs_consecutive_fixes_inside_the_radius():
     g.on_heading(1.7, 0.0)
     out = g.on_fix(fix(1.7, 0.0, 2.4))
     assert says(out) == ["arrived"]
-    assert out[0].priority == Priority.ARRIVAL and out[0].text == "Arrived at Door."
+    assert out[0].priority == Priority.ARRIVAL and out[0].text == "Arrived at goal: Door."
     assert g.state == "arrived"
     assert g.on_fix(fix(1.8, 0.0, 2.4)) == [] and g.tick(5.0) == []
     assert g.on_heading(5.0, 180.0) == []
@@ -203,16 +231,24 @@ def test_arrival_only_on_the_final_leg():
     assert "arrived" not in says(outs)
 
 
-def test_waypoint_advance_gives_the_turn_at_once_and_a_callout_before():
+def test_sharp_corner_callout_then_stop_then_a_route_from_where_the_user_stands():
     g, _ = start(route=L_ROUTE)
     w = Walk(g)
     w.run(4.4, lambda t: (0.0, min(0.9 * t, 4.0)), 0.0)
     cmds = [c for _, c in w.log]
-    assert "turn_ahead_right" in cmds
-    assert cmds.index("turn_ahead_right") < cmds.index("turn_right")
-    # the turn is said before the corner is reached (one reaction time of walking early)
-    t_turn = next(t for t, c in w.log if c == "turn_right")
-    assert 0.9 * t_turn < 4.0 - P.pass_radius_m + 0.1
+    assert "turn_ahead_right" in cmds and "stop" in cmds
+    assert cmds.index("turn_ahead_right") < cmds.index("stop")
+    # "stop" comes one reaction time of walking before the corner, so the user stops at it
+    t_stop = next(t for t, c in w.log if c == "stop")
+    assert 0.9 * t_stop <= 4.0 - 0.9 * P.predict_s - P.corner_stop_m + 0.1
+    # standing at the corner: a new route from there is asked for, and the turn is said standing
+    w.run(1.0, (0.0, 4.0), 0.0)
+    reqs = [o for o in w.out if isinstance(o, ReplanRequest)]
+    assert [r.reason for r in reqs] == ["stopped"] and (reqs[0].x_m, reqs[0].y_m) == (0.0, 4.0)
+    assert [c for t, c in w.log if t >= reqs[0].t and c != "goal_distance"] == ["turn_right"]
+    # the new route continues the trip silently: the turn already said stands
+    new = Route(t=w.t, goal="desk", waypoints=((0.0, 4.0), (3.0, 4.0)), length_m=3.0, reason="stopped")
+    assert says(g.set_route(new, "Door", w.t)) == []
 
 
 def test_goal_callouts_once_each_when_crossed():
@@ -230,7 +266,7 @@ def test_off_route_asks_for_a_replan_once_and_is_quiet_until_a_new_route():
     reqs = [o for o in w.out if isinstance(o, ReplanRequest)]
     assert len(reqs) == 1 and reqs[0].reason == "off_route"
     assert (reqs[0].x_m, reqs[0].y_m) == (1.5, 1.0)
-    assert reqs[0].t == pytest.approx(2.0 + 0.1, abs=0.11)  # confirmed after off_route_confirm_s
+    assert reqs[0].t == pytest.approx(P.off_route_confirm_s + 0.1, abs=0.11)  # after off_route_confirm_s
     after = [c for t, c in w.log if t >= reqs[0].t]
     assert after == ["off_route"]
     # no route came: ask again after replan_retry_s
@@ -239,7 +275,7 @@ def test_off_route_asks_for_a_replan_once_and_is_quiet_until_a_new_route():
     # the new route from where the user is: guidance continues at once, no "going to" again
     new = Route(t=w.t, goal="door", waypoints=((1.5, 1.0), (0.0, 8.0)), length_m=7.2, reason="off_route")
     out = g.set_route(new, "Door", w.t)
-    assert says(out) == ["go_straight"]
+    assert says(out) == ["slight_left"]  # the new route's direction, at once: 12° to the left
     assert g.state == "navigating"
 
 
@@ -249,7 +285,7 @@ def test_map_change_route_says_route_changed():
         t=1.0, goal="door", waypoints=((0.0, 0.0), (1.0, 4.0), (0.0, 8.0)), length_m=8.2, reason="map_change"
     )
     out = g.set_route(new, "Door", 0.5)
-    assert says(out) == ["turn_right", "route_changed"] or says(out) == ["go_straight", "route_changed"]
+    assert says(out) in (["slight_right", "route_changed"], ["go_straight", "route_changed"])
 
 
 def test_where_am_i_and_repeat_last():
@@ -273,14 +309,14 @@ def test_snapshot_is_json_able():
     g, _ = start(heading=30.0)
     snap = g.snapshot()
     json.dumps(snap)
-    assert snap["state"] == "navigating" and snap["command"] == "turn_left"
+    assert snap["state"] == "navigating" and snap["command"] == "slight_left"
     assert snap["deviation_deg"] == pytest.approx(-30.0)
 
 
 def test_phrases_for_prerendering():
     g = Guide(P, CAT, "vi")
     texts = dict((t, k) for k, t in g.phrases(["Cửa"]))
-    assert texts["Đã đến Cửa."] == "arrived"
+    assert texts["Đã đến đích: Cửa."] == "arrived"
     assert texts["Còn 6 mét đến đích."] == "goal_distance"
     assert "Đi thẳng." in texts
 
@@ -291,3 +327,38 @@ def test_fix_with_huge_error_is_degraded():
     for i in range(1, 13):
         outs += g.on_fix(fix(i * 0.1, 3.0, 0.0, error_m=5.0)) + g.on_heading(i * 0.1, 0.0)
     assert says(outs) == ["position_lost"]
+
+
+def test_obstacle_ahead_says_stop_then_asks_for_a_route_from_there():
+    g, _ = start()
+    g.set_clearance(lambda x, y: max(0.0, 3.0 - y))  # a wall across the route at y = 3
+    w = Walk(g).run(3.0, lambda t: (0.0, min(0.8 * t, 2.4)), 0.0)
+    stops = [(t, c) for t, c in w.log if c == "stop"]
+    assert len(stops) == 1
+    t_stop = stops[0][0]
+    # said with a slow reaction (1.5 s) of walking to spare before the body would be 10 cm off it
+    assert 0.8 * t_stop + 0.8 * 1.5 <= 3.0 - P.body_radius_m - P.safety_buffer_m
+    assert next(o for o in w.out if isinstance(o, Say) and o.command == "stop").priority == Priority.SAFETY
+    w.run(2.0, (0.0, 2.4), 0.0)  # standing
+    reqs = [o for o in w.out if isinstance(o, ReplanRequest)]
+    assert [r.reason for r in reqs] == ["stopped"]
+
+
+def test_near_a_wall_the_direction_asked_for_leans_away_from_it():
+    free, near = start()[0], start()[0]
+    near.set_clearance(lambda x, y: max(0.0, x + 0.5))  # a wall 0.5 m left of the route
+    for g in (free, near):
+        Walk(g).run(1.0, lambda t: (0.0, 0.7 * t), 0.0)
+    assert free.snapshot()["deviation_deg"] == pytest.approx(0.0, abs=1.0)
+    # even carried out 15° to the left, the asked-for heading must not run into the wall
+    assert near.snapshot()["deviation_deg"] >= 5.0
+
+
+def test_drift_beside_the_route_with_the_way_back_blocked_asks_for_a_route_silently():
+    g, _ = start()
+    # a post at (0.0, 1.5): the straight way back from (0.4, 1.0) to the route ahead passes it
+    g.set_clearance(lambda x, y: max(0.0, ((x - 0.0) ** 2 + (y - 1.6) ** 2) ** 0.5 - 0.2))
+    w = Walk(g).run(0.5, (0.35, 1.0), 0.0)
+    reqs = [o for o in w.out if isinstance(o, ReplanRequest)]
+    assert reqs and reqs[0].reason == "drift"
+    assert "off_route" not in [c for _, c in w.log]

@@ -88,21 +88,32 @@ def run_trip(
     route = Route(t=t, goal="goal", waypoints=tuple(waypoints), length_m=geom.length_m)
     hear(guide.set_route(route, "goal", t))
     step = 0
-    while t < 120.0 and guide.state != "arrived":
+    # after "arrived" the walker walks on until it reacts: the distance that counts is where it stops
+    done = False
+    while t < 120.0 and (guide.state != "arrived" or pending or mode != "stand"):
         t = round(t + DT_S, 6)
         step += 1
         # react to prompts whose reaction time has come
         pending.sort()
         while pending and pending[0][0] <= t:
             _, cmd = pending.pop(0)
+            if done:
+                continue  # the trip is over for this walker
+            if cmd == "arrived":
+                done = True
             if cmd == "go_straight":
                 mode, turn_dir = "walk", 0
+            elif cmd in ("slight_left", "slight_right"):
+                # a nudge: a small turn that ends by itself, whatever the model
+                turn_dir = 1 if cmd.endswith("right") else -1
+                mode = "turn" if mode != "stand" else "rotate_walk"
+                turn_left_deg = rng.uniform(10.0, 30.0)
             elif cmd in TURN_ANGLE:
                 turn_dir = 1 if TURN_ANGLE[cmd] > 0 else -1
                 mode = "rotate" if cmd.startswith("rotate") else "turn"
                 amount = MODELS[model][mode == "rotate"]
                 turn_left_deg = math.inf if amount is None else amount
-            elif cmd in ("position_lost", "heading_lost", "off_route", "arrived"):
+            elif cmd in ("stop", "position_lost", "heading_lost", "off_route", "arrived"):
                 mode, turn_dir = "stand", 0
         # move
         if turn_dir:
@@ -112,7 +123,7 @@ def run_trip(
             h = wrap360(h + turn_dir * dh)
             if turn_left_deg <= 0.0:
                 turn_dir, mode = 0, "walk"
-        v = {"walk": speed, "turn": 0.4 * speed, "rotate": 0.0, "stand": 0.0}[mode]
+        v = {"walk": speed, "turn": 0.4 * speed, "rotate": 0.0, "rotate_walk": 0.0, "stand": 0.0}[mode]
         dx, dy = heading_vector(h)
         x, y = x + v * dx * DT_S, y + v * dy * DT_S
         walked += v * DT_S
@@ -183,8 +194,11 @@ def test_walker_hears_no_prompt_storm():
             assert t2 - t1 >= GuidanceParams().min_gap_s - 1e-9, (t1, t2, c1)
 
 
-def test_corner_lead_shortens_the_walk():
-    # Announcing a corner one reaction time early is what keeps late walkers on the route.
-    with_lead = sum(r["ratio"] for r in _batch("nominal90", n=40))
-    without = sum(r["ratio"] for r in _batch("nominal90", n=40, params=GuidanceParams(corner_lead_s=0.0)))
-    assert with_lead < without
+def test_prediction_keeps_walkers_nearer_the_route():
+    # Deciding prompts for where the walker will be one reaction time on keeps late walkers on
+    # the route: without it every correction and turn starts a reaction time too late.
+    def mean_off(params):
+        rs = _batch("nominal", n=40, params=params)
+        return sum(r["max_off_m"] for r in rs) / len(rs)
+
+    assert mean_off(None) < mean_off(GuidanceParams(predict_s=0.0))

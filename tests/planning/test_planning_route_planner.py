@@ -56,7 +56,9 @@ def test_planning_every_lab_destination_reachable_from_every_other(lab):
 def test_planning_wall_cost_prefers_the_middle():
     g = _room(30, 80)
     nav = NavMap(g, 0.1)
-    straight = RoutePlanner(nav, params=PlanningParams(wall_cost=0.0)).plan((0.5, 0.45), (7.5, 0.45))
+    straight = RoutePlanner(nav, params=PlanningParams(wall_cost=0.0, safety_margin_m=0.0)).plan(
+        (0.5, 0.45), (7.5, 0.45)
+    )
     middle = RoutePlanner(nav).plan((0.5, 0.45), (7.5, 0.45))
     ys = [y for _, y in middle.path_xy[10:-10]]
     assert max(ys) > 0.9  # leaves the wall where there is room
@@ -124,7 +126,7 @@ def test_planning_next_waypoint_bearing_and_progress():
     g = _room(40, 40)
     g[15:40, 20] = True  # a wall from the top with a 1.4 m gap at the bottom
     nav = NavMap(g, 0.1)
-    rp = RoutePlanner(nav, params=PlanningParams(wall_cost=0.0))
+    rp = RoutePlanner(nav, params=PlanningParams(wall_cost=0.0, safety_margin_m=0.0))
     r = rp.plan((0.6, 3.4), (3.4, 3.4))
     assert len(r.waypoints_xy) >= 3
     info = rp.next_waypoint((0.6, 3.4))
@@ -151,3 +153,77 @@ def test_planning_next_waypoint_without_route_raises():
 def test_planning_params_are_validated():
     with pytest.raises(ConfigError, match=r"planning\.body_radius_m"):
         PlanningParams(body_radius_m=-0.1)
+
+
+def _two_ways():
+    # 8 x 4 m room, a wall across x = 4 with a 0.9 m gap near the bottom (the short way, tight for
+    # a 0.25 m body) and a 2 m opening at the top (a detour of ~2 m)
+    g = _room(40, 80)
+    g[1:39, 39:41] = True
+    g[5:14, 39:41] = False  # gap y 0.5..1.4 m
+    g[19:39, 39:41] = False  # opening y 1.9..3.9 m
+    return NavMap(g, 0.1)
+
+
+def test_planning_safety_band_prefers_the_roomy_way():
+    nav = _two_ways()
+    r = RoutePlanner(nav).plan((1.0, 0.9), (7.0, 0.9))
+    assert r.reachable
+    ys = [y for x, y in r.path_xy if 3.9 <= x <= 4.1]
+    assert min(ys) > 1.9, "the route goes through the wide opening"
+    # without the band it squeezes through the gap
+    tight = RoutePlanner(nav, params=PlanningParams(safety_margin_m=0.0)).plan((1.0, 0.9), (7.0, 0.9))
+    assert min(y for x, y in tight.path_xy if 3.9 <= x <= 4.1) < 1.5
+
+
+def test_planning_safety_band_is_used_where_there_is_no_other_way():
+    g = _room(30, 80)
+    g[1:29, 39:41] = True
+    g[10:19, 39:41] = False  # the only way: a 0.9 m gap
+    nav = NavMap(g, 0.1)
+    rp = RoutePlanner(nav)
+    r = rp.plan((1.0, 1.5), (7.0, 1.5))
+    assert r.reachable
+    # through the gap along its middle (clearance 0.45 m = body + 0.2)
+    mid = [y for x, y in r.path_xy if 3.9 <= x <= 4.1]
+    assert all(abs(y - 1.45) <= 0.06 for y in mid)
+    assert rp.band[nav.world_to_cell(4.0, 1.45)]
+
+
+def test_planning_waypoint_chords_keep_out_of_the_safety_band(lab):
+    rp = RoutePlanner(lab)
+    rng = np.random.default_rng(3)
+    checked = 0
+    for _ in range(40):
+        start = (float(rng.uniform(0.7, 6.8)), float(rng.uniform(0.7, 6.8)))
+        if rp.clearance_at(*start) < 0.6:
+            continue
+        dest = lab.destinations[int(rng.integers(len(lab.destinations)))]
+        r = rp.plan(start, (dest.x_m, dest.y_m))
+        if not r.reachable:
+            continue
+        path_cells = {lab.world_to_cell(x, y) for x, y in r.path_xy}
+        for a, b in zip(r.waypoints_xy, r.waypoints_xy[1:], strict=False):
+            cells, corners = segment_cells(lab.world_to_cell(*a), lab.world_to_cell(*b))
+            assert not any(rp.inflated[c] for c in cells + corners)
+            # a chord is in the band only where the path itself is
+            assert all(c in path_cells for c in cells if rp.band[c])
+        checked += 1
+    assert checked >= 10
+
+
+def test_planning_clearance_at():
+    nav = NavMap(_room(20, 20), 0.1)
+    rp = RoutePlanner(nav)
+    # cell (10, 10) of a 20 x 20 room: 9 cells from the far walls' centres, minus half a cell
+    assert rp.clearance_at(1.05, 1.05) == pytest.approx(0.85)
+    assert rp.clearance_at(0.05, 1.0) == 0.0  # in the wall
+    assert rp.clearance_at(-1.0, 1.0) == 0.0 and rp.clearance_at(float("nan"), 1.0) == 0.0
+
+
+def test_planning_band_costs_stay_valid_for_dstar_lite(lab):
+    rp = RoutePlanner(lab)
+    free = ~rp.inflated
+    assert (rp.cost[free] >= 1.0).all() and np.isfinite(rp.cost).all()
+    p = PlanningParams()
+    assert rp.cost[free].max() <= 1.0 + p.wall_cost + p.safety_cost + 1e-9

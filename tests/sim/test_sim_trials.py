@@ -77,12 +77,11 @@ def test_short_static_batch_summary() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    reason="guidance/planning clearance: see docs/simulation.md 'Known failure causes'", strict=False
-)
 def test_short_static_batch_all_succeed() -> None:
     s = run_batch("static", 6, seed=0, map_path=LAB, workers=1)
+    assert [r.outcome for r in s.results] == ["arrived"] * 6
     assert s.successes == 6 and not any(r.collision for r in s.results)
+    assert all(r.path_ratio <= 1.6 for r in s.results)
 
 
 @pytest.mark.slow

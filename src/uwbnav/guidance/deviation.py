@@ -4,10 +4,13 @@ The signed deviation is ``uwbnav.frames.deviation_deg(target, heading)`` in (-18
 positive means the target lies to the user's right. Bands on ``|deviation|``:
 
 * ``0 .. straight_deg`` (inclusive): ``go_straight``
-* ``straight_deg .. rotate_deg`` (rotate_deg inclusive): ``turn_left`` / ``turn_right``
+* ``straight_deg .. slight_deg`` (inclusive), when ``slight_deg > 0``: ``slight_left`` /
+  ``slight_right``, a small correction (people read it as 10–30°, NavCog's "slight" band)
+* ``slight_deg .. rotate_deg`` (rotate_deg inclusive): ``turn_left`` / ``turn_right``
 * beyond ``rotate_deg``: ``rotate_left`` / ``rotate_right`` (turn on the spot); exactly 180° is
   ``rotate_right`` unless the previous command was ``rotate_left``.
 
+``slight_deg = 0`` gives the paper's table exactly (``straight_deg`` 15, ``rotate_deg`` 120).
 A deviation exactly on a threshold belongs to the milder command. With hysteresis a previous
 command is kept while the deviation stays inside its band widened by ``hysteresis_deg`` on every
 side (closed interval, measured around the circle, so jitter across ±180° never flips
@@ -22,19 +25,35 @@ from uwbnav.frames import wrap180
 from uwbnav.guidance.params import GuidanceParams
 
 GO_STRAIGHT = "go_straight"
+SLIGHT_LEFT = "slight_left"
+SLIGHT_RIGHT = "slight_right"
 TURN_LEFT = "turn_left"
 TURN_RIGHT = "turn_right"
 ROTATE_LEFT = "rotate_left"
 ROTATE_RIGHT = "rotate_right"
 
-COMMANDS: tuple[str, ...] = (GO_STRAIGHT, TURN_LEFT, TURN_RIGHT, ROTATE_LEFT, ROTATE_RIGHT)
+COMMANDS: tuple[str, ...] = (
+    GO_STRAIGHT,
+    SLIGHT_LEFT,
+    SLIGHT_RIGHT,
+    TURN_LEFT,
+    TURN_RIGHT,
+    ROTATE_LEFT,
+    ROTATE_RIGHT,
+)
 """The direction commands :func:`classify` returns (``arrived`` is decided by position, not angle)."""
+
+
+def _slight_on(p: GuidanceParams) -> bool:
+    return p.slight_deg > p.straight_deg
 
 
 def _raw(dev: float, p: GuidanceParams) -> str:
     a = abs(dev)
     if a <= p.straight_deg:
         return GO_STRAIGHT
+    if _slight_on(p) and a <= p.slight_deg:
+        return SLIGHT_RIGHT if dev > 0 else SLIGHT_LEFT
     if a <= p.rotate_deg:
         return TURN_RIGHT if dev > 0 else TURN_LEFT
     if dev == 180.0:
@@ -45,10 +64,13 @@ def _raw(dev: float, p: GuidanceParams) -> str:
 def _band(command: str, p: GuidanceParams) -> tuple[float, float]:
     """The command's band as a signed arc (lo, hi) in degrees, lo < hi, possibly beyond ±180."""
     s, r = p.straight_deg, p.rotate_deg
+    t = p.slight_deg if _slight_on(p) else s  # where the turn band begins
     return {
         GO_STRAIGHT: (-s, s),
-        TURN_RIGHT: (s, r),
-        TURN_LEFT: (-r, -s),
+        SLIGHT_RIGHT: (s, t),
+        SLIGHT_LEFT: (-t, -s),
+        TURN_RIGHT: (t, r),
+        TURN_LEFT: (-r, -t),
         ROTATE_RIGHT: (r, 180.0),
         ROTATE_LEFT: (-180.0, -r),
     }[command]
@@ -63,9 +85,9 @@ def _in_arc(dev: float, lo: float, hi: float) -> bool:
 
 def direction_of(command: str) -> int:
     """+1 for a right command, -1 for a left one, 0 for go_straight or anything else."""
-    if command in (TURN_RIGHT, ROTATE_RIGHT):
+    if command in (SLIGHT_RIGHT, TURN_RIGHT, ROTATE_RIGHT):
         return 1
-    if command in (TURN_LEFT, ROTATE_LEFT):
+    if command in (SLIGHT_LEFT, TURN_LEFT, ROTATE_LEFT):
         return -1
     return 0
 
@@ -82,6 +104,8 @@ def classify(deviation_deg: float, previous: str | None, params: GuidanceParams)
     dev = wrap180(deviation_deg)
     raw = _raw(dev, params)
     if previous is None or previous == raw or previous not in COMMANDS:
+        return raw
+    if previous in (SLIGHT_LEFT, SLIGHT_RIGHT) and not _slight_on(params):
         return raw
     lo, hi = _band(previous, params)
     h = params.hysteresis_deg

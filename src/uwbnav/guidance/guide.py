@@ -7,24 +7,41 @@ live daemon, replay and the simulator run the same logic. The rules, in order of
    either goes missing the user hears "Stop. Position lost." (or "Direction lost") and nothing
    else until the input is back and confirmed. "Arrived" needs several consecutive fixes inside
    the arrival radius on the final leg.
-2. **Calm second.** A direction prompt is spoken when the command category changes (with
-   hysteresis, see :func:`~uwbnav.guidance.deviation.classify`) and a new category must hold for
-   ``dwell_s``; a standing command is repeated no more often than its interval. While the user is
-   turning, nothing new is said except the stop cue "go straight", which fires early by the
-   predicted reaction-time overshoot (NavCog users over-rotate ~17°, HARDWARE.md §7).
-3. **Ahead of the user.** Steering aims at the next waypoint and moves on inside the pass radius
-   or once the user is past the waypoint; callouts announce the goal and each turn in advance.
+2. **Safe.** With the map's clearance (:meth:`Guide.set_clearance`) guidance looks ahead along the
+   user's heading: a direction is only asked for if it stays clear even when carried out ~15°
+   off; an obstacle within ``stop_ahead_s`` of walking gets "Stop.", and then a new route from
+   where the user stands. Drifting beside the route where the way back is not clear, too.
+3. **Ahead of the user.** People act on a prompt 0.5–1.5 s after hearing it, so prompts are
+   decided for where the user will be one reaction time from now, steering at a point a look-ahead
+   distance further along the route (pure pursuit); sharp corners are taken standing.
+4. **Calm.** One prompt at a time: a turn prompt is not followed by another until it was carried
+   out (people do them in the order heard, so a second one only lands late); a new category must
+   hold for ``dwell_s``; while the user turns only the stop cue "go straight" is said, early by
+   the predicted reaction-time overshoot (NavCog users over-rotate ~17°, HARDWARE.md §7).
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
+from collections.abc import Callable
 from typing import Any
 
-from uwbnav.frames import bearing_deg, deviation_deg, wrap180, wrap360
+from uwbnav.frames import bearing_deg, deviation_deg, heading_vector, wrap180, wrap360
 from uwbnav.guidance.actions import ReplanRequest
 from uwbnav.guidance.catalog import Catalog
-from uwbnav.guidance.deviation import COMMANDS, GO_STRAIGHT, classify, direction_of
+from uwbnav.guidance.deviation import (
+    COMMANDS,
+    GO_STRAIGHT,
+    ROTATE_LEFT,
+    ROTATE_RIGHT,
+    SLIGHT_LEFT,
+    SLIGHT_RIGHT,
+    TURN_LEFT,
+    TURN_RIGHT,
+    classify,
+    direction_of,
+)
 from uwbnav.guidance.params import GuidanceParams
 from uwbnav.guidance.route_geometry import RouteGeometry
 from uwbnav.records import Fix, Priority, Route, Say
@@ -33,6 +50,7 @@ Out = Say | ReplanRequest
 
 # Says whose command is not listed here are INFO.
 PRIORITIES: dict[str, Priority] = {
+    "stop": Priority.SAFETY,
     "position_lost": Priority.SAFETY,
     "heading_lost": Priority.SAFETY,
     "arrived": Priority.ARRIVAL,
@@ -41,6 +59,7 @@ PRIORITIES: dict[str, Priority] = {
 
 GUIDE_KEYS: tuple[str, ...] = (
     *COMMANDS,
+    "stop",
     "arrived",
     "navigating_to",
     "goal_distance",
@@ -62,6 +81,14 @@ GUIDE_KEYS: tuple[str, ...] = (
 
 _NEG_INF = -math.inf
 _RATE_GAP_S = 0.5  # heading samples further apart than this do not give a turn rate
+_SLIGHT_EXPECTED_DEG = 20.0  # what a "slight" nudge turns on average (people: 10–30°)
+_SPEED_BASELINE_S = 0.6
+_STANDING_MPS = 0.2  # slower than this over the speed baseline: standing (fix noise reads ~0.1 m/s)
+_RAY_STEP_M = 0.05  # look-ahead sampling along a ray (half a map cell)
+_NOMINAL_SPEED_MPS = 0.7  # a standing user sets off at about this speed
+_CORNER_STOP_AGAIN_M = 1.0  # a corner stop needs this much walking since the last stop
+_WALKING_MPS = 0.3  # faster than this: walking (the slowest walkers do 0.4 m/s)  # the walking speed is measured over this much fix history
+_LOCATE_WINDOW_M = 1.5  # progress is searched this far around the current one (plus the look-ahead)
 
 
 def spoken_distance_m(d_m: float) -> float:
@@ -88,6 +115,8 @@ class Guide:
         self._pos_t: float | None = None  # last valid fix
         self._fix_t: float | None = None  # last fix of any quality
         self._valid_run = 0
+        self._clearance: Callable[[float, float], float] | None = None
+        self._hist: deque[tuple[float, float, float]] = deque()  # (t, x, y) of the last second
         self.last_said: Say | None = None
         self.clear()
 
@@ -107,6 +136,8 @@ class Guide:
         self._geom: RouteGeometry | None = None
         self._dest = ""
         self._k = 0
+        self._s = 0.0  # progress along the route (arc length, m), never backwards
+        self._xtrack = 0.0  # signed distance from the route (> 0 = right of it)
         self._arrive_run = 0
         self._goal_done: set[float] = set()
         self._turn_done: set[int] = set()
@@ -115,12 +146,23 @@ class Guide:
         self._pending: tuple[str, float, float] | None = None  # (key, distance, since)
         self._off_since: float | None = None
         self._replan_t: float | None = None
+        self._reroute_t = _NEG_INF
+        self._halt_xy: tuple[float, float] | None = None  # where the last "stop" was said
         self._lost_reason: str | None = None
         self._lost_said_t = _NEG_INF
         self._last_prompt_t = _NEG_INF
         self._last_direction_t = _NEG_INF
         self._dev: float | None = None
         self._reset_steering()
+
+    def set_clearance(self, clearance: Callable[[float, float], float] | None) -> None:
+        """Give the guide the map's room: ``clearance(x, y)`` = metres to the nearest obstacle.
+
+        With it, guidance looks ahead along the user's heading and corrects at once, or says
+        "stop", before the body would touch something (``avoid_ahead_s``, ``stop_ahead_s``).
+        ``None`` turns the check off (pure route following).
+        """
+        self._clearance = clearance
 
     def set_route(self, route: Route, destination_label: str, t: float) -> list[Out]:
         """Start (or re-route) a trip. ``destination_label`` is the spoken name in this language.
@@ -141,8 +183,15 @@ class Guide:
             return out
         stay_lost = continuing and self._state == "lost"
         self._geom, self._dest = geom, destination_label
-        self._k = geom.advance(self._pos, 1, self._p.pass_radius_m) if self._pos else min(1, geom.last_index)
-        self._reset_steering()
+        self._s, self._xtrack = 0.0, 0.0
+        self._k = geom.index_after(0.0)
+        if self._pos is not None:
+            self._update_progress(self._pos)
+        # a silent re-route (drift, after a stop) keeps the standing prompt; a new trip, a map
+        # change or an announced off-route replan starts the direction prompts afresh
+        fresh = not continuing or route.reason in ("map_change", "off_route")
+        if fresh:
+            self._reset_steering()
         self._arrive_run = 0
         self._goal_done, self._turn_done = set(), set()
         self._prev_remaining = self._prev_turn_dist = None
@@ -153,7 +202,7 @@ class Guide:
             self._lost_reason = None
         if self._state == "navigating" and self._pos is not None:
             self._track_progress(t, out)
-        self._evaluate(t, out, force=True)
+        self._evaluate(t, out, force=fresh)
         if not continuing:
             self._say(
                 t,
@@ -191,6 +240,9 @@ class Guide:
             self._speed_mps += alpha * (min(v, 2.5) - self._speed_mps)
         self._pos = (fix.x_m, fix.y_m)
         self._pos_t = t
+        self._hist.append((t, fix.x_m, fix.y_m))
+        while self._hist and t - self._hist[0][0] > _SPEED_BASELINE_S:
+            self._hist.popleft()
         self._valid_run += 1
         if self._state not in ("navigating", "lost"):
             return out
@@ -284,6 +336,8 @@ class Guide:
             "route_length_m": g.length_m if g else None,
             "remaining_m": remaining,
             "deviation_deg": self._dev,
+            "progress_m": self._s,
+            "cross_track_m": self._xtrack,
             "command": self._cmd,
             "announced": self._announced,
             "heading_deg": self._heading,
@@ -313,7 +367,11 @@ class Guide:
         self._cmd_since = _NEG_INF
         self._announced: str | None = None
         self._announced_t = _NEG_INF
-        self._target_changed = False
+        self._halt_t: float | None = None  # "stop" said: wait for the user to stand
+        self._halt_replan = False
+        self._flight: str | None = None  # a turn prompt said and not yet carried out
+        self._flight_t = _NEG_INF
+        self._flight_standing = False
         self._turned_since_prompt = False
         self._still_since: float | None = None
 
@@ -378,19 +436,35 @@ class Guide:
             self._lost_said_t = t
             self._say(t, f"{reason}_lost", out)
 
+    def _update_progress(self, pos: tuple[float, float]) -> int:
+        """Move the progress along the route from a fix; returns the next waypoint's index.
+
+        Progress is the projection on the nearest route segment near the current progress
+        (never backwards), so a waypoint is passed once the user is nearer the next segment,
+        however wide of the corner they walk; standing within ``pass_radius_m`` of it passes it
+        too. Prompts come early by themselves: they are decided for the predicted position.
+        """
+        g, p = self._geom, self._p
+        assert g is not None
+        s, xt = g.locate(pos, self._s, _LOCATE_WINDOW_M + p.lookahead_m)
+        s = max(self._s, s)
+        k = g.index_after(s)
+        if k < g.last_index and g.distance_to(pos, k) <= p.pass_radius_m:
+            s = max(s, g.cum_m[k])  # standing on the waypoint: the next leg is the one to follow
+            k = g.index_after(s)
+        self._s, self._xtrack = s, xt
+        return k
+
     def _track_progress(self, t: float, out: list[Out]) -> None:
         """Waypoint advance, arrival, off-route and callout crossings from the latest valid fix."""
         g, pos, p = self._geom, self._pos, self._p
         assert g is not None and pos is not None
-        # announce a corner one reaction time early, so the turn starts at the corner, not past it
-        radius = max(p.pass_radius_m, min(self._speed_mps * p.corner_lead_s, 2.0 * p.pass_radius_m))
-        k = g.advance(pos, self._k, radius)
+        k = self._update_progress(pos)
         if k != self._k:
             self._k = k
-            self._target_changed = True
             self._prev_turn_dist = None
         # arrival: only on the final leg, so a goal behind a thin wall is never "reached" early
-        if self._k == g.last_index and g.distance_to(pos, self._k) <= p.arrival_radius_m:
+        if self._k == g.last_index and g.distance_to(pos, self._k) <= self._arrival_radius_now():
             if self._pos_t == t:
                 self._arrive_run += 1
             if self._arrive_run >= p.arrival_confirm_fixes:
@@ -416,6 +490,15 @@ class Guide:
             if self._replan_t is not None:  # walked back onto the route: carry on
                 self._replan_t = None
                 self._reset_steering()
+            elif (
+                abs(self._xtrack) > p.reroute_m
+                and t - self._reroute_t >= p.replan_retry_s / 2.0
+                and not self._chord_clear(pos, g.point_at(self._s + p.lookahead_m))
+            ):
+                # drifted beside the route where the way back to it is not clear: a new route
+                # from here round the obstacle, without a word (the user is not lost)
+                self._reroute_t = t
+                out.append(ReplanRequest(t=t, x_m=pos[0], y_m=pos[1], reason="drift"))
         if self._replan_t is not None:
             return
         # callouts, each spoken once when its distance is crossed from above
@@ -449,6 +532,55 @@ class Guide:
             self._pending = None
             self._say(t, key, out, distance=dist)
 
+    # -- steering ------------------------------------------------------------------------------
+    def _arrival_radius_now(self) -> float:
+        """The arrival radius, widened by ``arrival_lead_s`` of walking: people stop a reaction late."""
+        p = self._p
+        return p.arrival_radius_m + min(self._walk_speed_mps(), 1.5) * p.arrival_lead_s
+
+    def _predicted(self) -> tuple[tuple[float, float], float]:
+        """Where the user will be when a prompt said now takes effect: (position, progress).
+
+        The user walks on along the current heading for ``predict_s`` (the mean reaction time) at
+        the measured speed; prompts are decided for that point, so they come one reaction early.
+        """
+        g, p, pos, h = self._geom, self._p, self._pos, self._heading
+        assert g is not None and pos is not None and h is not None
+        d = self._walk_speed_mps() * p.predict_s
+        if d < 0.05:
+            return pos, self._s
+        ux, uy = heading_vector(h)
+        ahead = (pos[0] + ux * d, pos[1] + uy * d)
+        s_pred, _ = g.locate(ahead, self._s, _LOCATE_WINDOW_M + p.lookahead_m + d)
+        return ahead, max(self._s, s_pred)
+
+    def _desired_bearing(self, pos: tuple[float, float], s_m: float) -> float:
+        """Where the user at ``pos`` should head: pure pursuit of the route point ``lookahead_m`` on.
+
+        The chord from the user to a point of the route a little ahead both follows the route
+        round a corner and pulls a drifting user back onto it (by ``atan(drift / lookahead)``),
+        and since the route keeps clear of obstacles, so does a short chord to it. Near the goal
+        the goal itself is the target.
+        """
+        g, p = self._geom, self._p
+        assert g is not None
+        tx, ty = g.point_at(s_m + p.lookahead_m)
+        if math.hypot(tx - pos[0], ty - pos[1]) < 1e-6:
+            tx, ty = g.goal
+        if math.hypot(tx - pos[0], ty - pos[1]) < 1e-6:
+            return self._heading if self._heading is not None else 0.0
+        return bearing_deg(tx - pos[0], ty - pos[1])
+
+    def _walk_speed_mps(self) -> float:
+        """Speed over the last second of valid fixes (one-second baseline: fix noise averages out)."""
+        hist = self._hist
+        if len(hist) < 2:
+            return 0.0
+        (t0, x0, y0), (t1, x1, y1) = hist[0], hist[-1]
+        if t1 - t0 < 0.3:
+            return 0.0
+        return min(2.5, math.hypot(x1 - x0, y1 - y0) / (t1 - t0))
+
     def _anticipate(self, dev: float) -> float:
         """Deviation the user will have once they react, if they are turning toward the target."""
         toward_dps = self._rate_dps * math.copysign(1.0, dev)
@@ -456,6 +588,128 @@ class Guide:
             return dev
         lead = min(toward_dps * self._p.anticipation_s, self._p.max_anticipation_deg)
         return math.copysign(max(0.0, abs(dev) - lead), dev)
+
+    def _halt(self, t: float, out: list[Out], *, replan: bool) -> None:
+        """Say "stop" and wait for the user to stand; ``replan``: then ask for a route from there."""
+        self._reset_steering()
+        self._halt_t, self._halt_replan = t, replan
+        self._halt_xy = self._pos
+        self._last_direction_t = t
+        self._say(t, "stop", out)
+
+    def _sharp_corner_ahead(self) -> bool:
+        """A corner sharper than ``sharp_turn_deg`` is one reaction time of walking ahead.
+
+        Walking people turn 0.5–1.5 s late, i.e. up to a metre off at a right angle; stopped
+        first, they turn where they stand and set off along a route planned from there.
+        """
+        g, p, pos = self._geom, self._p, self._pos
+        if p.sharp_turn_deg <= 0 or g is None or pos is None or self._k >= g.last_index:
+            return False
+        if abs(g.turn_at(self._k)) <= p.sharp_turn_deg:
+            return False
+        v = self._walk_speed_mps()
+        if v < _WALKING_MPS:
+            return False
+        if self._halt_xy is not None and math.dist(pos, self._halt_xy) < _CORNER_STOP_AGAIN_M:
+            return False  # just set off from a stop: this corner is the one turned at
+        return g.distance_to(pos, self._k) <= v * p.predict_s + p.corner_stop_m
+
+    def _ray_clear(self, x: float, y: float, bearing: float, dist_m: float, need_m: float) -> bool:
+        """True if every point of the ray from (x, y) along ``bearing`` for ``dist_m`` has room."""
+        assert self._clearance is not None
+        ux, uy = heading_vector(bearing)
+        d = _RAY_STEP_M
+        while d <= dist_m + 1e-9:
+            if self._clearance(x + ux * d, y + uy * d) < need_m:
+                return False
+            d += _RAY_STEP_M
+        return True
+
+    def _safe_bearing(self, pos: tuple[float, float], desired: float) -> float:
+        """The heading nearest ``desired`` that stays clear even if carried out ``cone_deg`` off.
+
+        People carry a direction out to within ~15° (a nudge is 10–30°, a turn stopped by a
+        cue 0.5–1.5 s late). The bearing asked for must be safe for the next ``cone_s`` of walking
+        across that whole cone, so near a wall or a table corner the request leans away from it;
+        in the open it is the pursuit bearing itself.
+        """
+        if self._clearance is None:
+            return desired
+        p = self._p
+        x, y = pos
+        need = min(p.body_radius_m + p.safety_buffer_m, self._clearance(x, y) - 0.02)
+        dist = max(self._walk_speed_mps(), _NOMINAL_SPEED_MPS) * p.cone_s
+        cone = p.cone_deg
+
+        def safe(b: float) -> bool:
+            return all(self._ray_clear(x, y, b + a, dist, need) for a in (0.0, -cone, cone))
+
+        if safe(desired):
+            return desired
+        step = 5.0
+        k = 1
+        while k * step <= p.max_lean_deg:
+            for b in (desired - k * step, desired + k * step):
+                if safe(b):
+                    return wrap360(b)
+            k += 1
+        return desired
+
+    def _touch_in_s(self, horizon_s: float) -> float:
+        """Seconds until the body would come within ``safety_buffer_m`` of an obstacle, walking on.
+
+        Straight on along the current heading at the measured speed, on the map's clearance.
+        Room the fix already shows as short (a fix next to a wall) only counts when the walk
+        ahead goes deeper into it. ``inf`` when nothing is in the way (or no clearance is known).
+        """
+        if self._clearance is None or self._pos is None or self._heading is None:
+            return math.inf
+        v = self._walk_speed_mps()
+        if v < _WALKING_MPS:
+            return math.inf  # standing or turning on the spot (fix noise reads as ~0.1–0.2 m/s)
+        p = self._p
+        x0, y0 = self._pos
+        now = self._clearance(x0, y0)
+        thr = min(p.body_radius_m + p.safety_buffer_m, now - 0.05)
+        ux, uy = heading_vector(self._heading)
+        dist = v * horizon_s
+        step = 0.05
+        d = step
+        while d <= dist + 1e-9:
+            if self._clearance(x0 + ux * d, y0 + uy * d) < thr:
+                return d / v
+            d += step
+        return math.inf
+
+    def _chord_clear(self, a: tuple[float, float], b: tuple[float, float]) -> bool:
+        """True if the body can walk straight from ``a`` to ``b`` keeping ``safety_buffer_m``."""
+        if self._clearance is None:
+            return True
+        p = self._p
+        need = min(p.body_radius_m + p.safety_buffer_m, self._clearance(*a) - 0.05)
+        n = max(1, math.ceil(math.dist(a, b) / 0.05))
+        for i in range(1, n + 1):
+            f = i / n
+            if self._clearance(a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])) < need:
+                return False
+        return True
+
+    def _in_flight(self, t: float) -> str | None:
+        """A slight/turn/rotate prompt the user has not carried out yet (or is carrying out)."""
+        c = self._flight
+        if c is None:
+            return None
+        p = self._p
+        settled = self._turned_since_prompt and self._still_since is not None
+        if t - self._flight_t > p.prompt_effect_s or (settled and t - self._still_since >= p.settle_s):
+            self._flight = None
+            if c in (SLIGHT_LEFT, SLIGHT_RIGHT) and self._announced == c and self._turned_since_prompt:
+                # "slight" is a one-off nudge: once done the user walks straight on by themselves.
+                # Not carried out at all, it stands and is repeated at the repeat interval.
+                self._announced = GO_STRAIGHT
+            return None
+        return c
 
     def _evaluate(self, t: float, out: list[Out], force: bool = False) -> None:
         """Decide whether a direction prompt is due now."""
@@ -467,25 +721,70 @@ class Guide:
         assert self._pos is not None and self._heading is not None
         if self._k == g.last_index and g.distance_to(self._pos, self._k) <= p.arrival_radius_m:
             return  # the bearing to a point this close is noise: wait for arrival to confirm
-        dev = deviation_deg(g.bearing_to(self._pos, self._k), self._heading)
+        if self._halt_t is not None:
+            # "stop" was said: once the user stands still (or had time to), give the way on
+            settled = (
+                self._walk_speed_mps() < _STANDING_MPS
+                and self._still_since is not None
+                and t - self._still_since >= p.settle_s
+            )
+            if not settled and t - self._halt_t < p.prompt_effect_s:
+                return
+            replan, self._halt_t = self._halt_replan, None
+            self._announced = None
+            force = True
+            if replan and self._pos is not None:
+                # a fresh route from where the user stands, round whatever they nearly touched
+                out.append(ReplanRequest(t=t, x_m=self._pos[0], y_m=self._pos[1], reason="stopped"))
+                return
+        touch = self._touch_in_s(max(p.avoid_ahead_s, p.stop_ahead_s))
+        if not force and (touch <= p.stop_ahead_s or self._sharp_corner_ahead()):
+            self._halt(t, out, replan=True)
+            return
+        urgent = touch <= p.avoid_ahead_s
+        ppos, s_pred = self._predicted()
+        desired = self._safe_bearing(ppos, self._desired_bearing(ppos, s_pred))
+        dev = deviation_deg(desired, self._heading)
         self._dev = dev
-        cmd = classify(self._anticipate(dev), self._cmd, p)
+        eff = self._anticipate(dev)
+        flight = self._in_flight(t)
+        if flight in (SLIGHT_LEFT, SLIGHT_RIGHT) and eff * direction_of(flight) > 0:
+            # the nudge already said will take ~20° of this: do not ask for it twice
+            eff = math.copysign(max(0.0, abs(eff) - _SLIGHT_EXPECTED_DEG), eff)
+        cmd = classify(eff, self._cmd, p)
+        if urgent and cmd == GO_STRAIGHT and abs(eff) > p.hysteresis_deg:
+            cmd = SLIGHT_RIGHT if eff > 0 else SLIGHT_LEFT  # on course for an obstacle: nudge now
         if cmd != self._cmd:
             self._cmd, self._cmd_since = cmd, t
-        urgent, self._target_changed = self._target_changed, False
         # callouts and notices do not hold a direction prompt back: the speech queue puts TURN first
         since_prompt = t - self._last_direction_t
+        turning = abs(self._rate_dps) > p.turning_rate_dps
         if force or self._announced is None:
             self._announce(t, cmd, out)
-        elif urgent and cmd != GO_STRAIGHT and (cmd != self._announced or since_prompt >= p.min_gap_s):
-            self._announce(t, cmd, out)  # a new leg: the last prompt was about another target
         elif cmd != self._announced:
             if cmd == GO_STRAIGHT:
-                # the stop cue and a new leg are never held back: latency here means overshoot
-                self._announce(t, cmd, out)
-            elif abs(self._rate_dps) > p.turning_rate_dps and since_prompt < p.repeat_interval_s:
+                # the stop cue for a turn is never held back: latency here means overshoot. A
+                # nudge ends by itself, so there is nothing to stop after "slight".
+                if self._announced in (SLIGHT_LEFT, SLIGHT_RIGHT):
+                    pass
+                elif self._flight_standing and self._walk_speed_mps() < _WALKING_MPS:
+                    # turning on the spot: "stop" ends it without setting off at a guessed angle;
+                    # standing, the user is then sent off exactly along the heading measured
+                    self._halt(t, out, replan=False)
+                else:
+                    self._announce(t, cmd, out)
+            elif flight is not None:
+                # one prompt at a time: people carry prompts out in the order heard, so a second
+                # one said before the first is done only lands late. Only a stronger request the
+                # same way gets through, when an obstacle is close ahead.
+                if urgent and direction_of(flight) == direction_of(cmd) and _stronger(cmd, flight):
+                    self._announce(t, cmd, out)
+            elif turning and since_prompt < p.repeat_interval_s:
                 return  # the user is turning: let it settle instead of piling prompts up
-            elif t - self._cmd_since >= p.dwell_s and since_prompt >= p.min_gap_s:
+            elif urgent or (
+                t - self._cmd_since >= p.dwell_s
+                and (since_prompt >= p.min_gap_s or _stronger(cmd, self._announced))
+            ):
                 self._announce(t, cmd, out)
         else:
             interval = p.reassure_interval_s if cmd == GO_STRAIGHT else p.repeat_interval_s
@@ -493,6 +792,7 @@ class Guide:
             # turned, then stopped short of the target: say it again once the turn has settled
             stopped_short = (
                 cmd != GO_STRAIGHT
+                and flight is None
                 and self._turned_since_prompt
                 and self._still_since is not None
                 and t - self._still_since >= p.settle_s
@@ -505,4 +805,24 @@ class Guide:
         self._announced, self._announced_t = cmd, t
         self._last_direction_t = t
         self._turned_since_prompt = False
+        self._flight, self._flight_t = (None, t) if cmd == GO_STRAIGHT else (cmd, t)
+        self._flight_standing = self._walk_speed_mps() < _STANDING_MPS
         self._say(t, cmd, out)
+
+
+_STRENGTH = {
+    GO_STRAIGHT: 0,
+    SLIGHT_LEFT: 1,
+    SLIGHT_RIGHT: 1,
+    TURN_LEFT: 2,
+    TURN_RIGHT: 2,
+    ROTATE_LEFT: 3,
+    ROTATE_RIGHT: 3,
+}
+
+
+def _stronger(cmd: str, than: str | None) -> bool:
+    """``cmd`` asks for more turning than ``than`` in the same direction (an escalation)."""
+    if than is None or direction_of(cmd) != direction_of(than):
+        return than == GO_STRAIGHT and _STRENGTH.get(cmd, 0) >= 2
+    return _STRENGTH.get(cmd, 0) > _STRENGTH.get(than, 0)

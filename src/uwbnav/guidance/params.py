@@ -28,23 +28,33 @@ class GuidanceParams:
     """Tunables of the deviation-to-command mapping, arrival, callouts, off-route and position loss."""
 
     straight_deg: float = _p(
-        15.0,
+        10.0,
         "deg",
         5.0,
         45.0,
-        "|deviation| up to this is 'go straight': HARDWARE.md §7 suggests 15–20°; the lower end keeps "
-        "the lateral drift next to furniture under ~0.3 m per metre walked.",
+        "|deviation| up to this is 'go straight'. HARDWARE.md §7 suggests 15–20° without a slight band; "
+        "with one, 10° is where a 10–30° nudge stops overshooting on average, and the drift next to "
+        "furniture stays under ~0.18 m per metre walked.",
+    )
+    slight_deg: float = _p(
+        45.0,
+        "deg",
+        0.0,
+        90.0,
+        "|deviation| from straight_deg up to this is 'slight left/right' (0 = off: the paper's Fig. 5 "
+        "table): people read 'slight' as 10–30°, so a small correction is not overdone as a full turn.",
     )
     rotate_deg: float = _p(
-        120.0,
+        95.0,
         "deg",
         60.0,
         170.0,
-        "|deviation| beyond this is 'rotate' (turn on the spot): NavCog's normal turns span 60–120°; "
-        "HARDWARE.md §7 puts the rotate band beyond ~120–135°.",
+        "|deviation| beyond this is 'rotate' (turn on the spot, then wait for 'go straight'): a standing "
+        "user told 'turn' turns 30–90° on the spot and sets off, so beyond ~90° a turn always falls "
+        "short (HARDWARE.md §7 puts rotate beyond ~120–135° for walking users).",
     )
     hysteresis_deg: float = _p(
-        8.0,
+        4.0,
         "deg",
         0.0,
         20.0,
@@ -52,7 +62,7 @@ class GuidanceParams:
         "5–10°, enough for BNO055 noise and head sway while walking.",
     )
     anticipation_s: float = _p(
-        0.6,
+        1.0,
         "s",
         0.0,
         2.0,
@@ -60,11 +70,27 @@ class GuidanceParams:
         "NavCog users over-rotate ~17° and the stop cue must absorb the reaction time.",
     )
     max_anticipation_deg: float = _p(
-        25.0,
+        60.0,
         "deg",
         0.0,
         90.0,
         "cap on that early trigger, so a fast head flick never makes 'go straight' fire far too early.",
+    )
+    predict_s: float = _p(
+        1.0,
+        "s",
+        0.0,
+        3.0,
+        "prompts are decided for where the user will be this long from now (walking on at the measured "
+        "speed): people act on a prompt 0.5–1.5 s after hearing it, so the prompt comes that much early.",
+    )
+    prompt_effect_s: float = _p(
+        2.0,
+        "s",
+        0.5,
+        10.0,
+        "a turn prompt counts as in flight this long (reaction up to 1.5 s plus the turn) unless the "
+        "turn is seen to start and settle; meanwhile the same request is not repeated or stacked.",
     )
     turning_rate_dps: float = _p(
         25.0,
@@ -91,7 +117,7 @@ class GuidanceParams:
         "hears the prompt again (no need to wait for the full repeat interval).",
     )
     dwell_s: float = _p(
-        0.4,
+        0.2,
         "s",
         0.0,
         3.0,
@@ -99,12 +125,12 @@ class GuidanceParams:
         "is shorter. 'Go straight' and prompts after a waypoint change skip it.",
     )
     min_gap_s: float = _p(
-        1.5,
+        0.8,
         "s",
         0.0,
         10.0,
-        "minimum time between two guidance prompts (a prompt takes ~0.8 s to say); the stop cue "
-        "'go straight' and safety/arrival messages are exempt.",
+        "minimum time between two direction prompts (a short prompt takes ~0.6 s to say); the stop cue "
+        "'go straight', 'stop', escalations (slight → turn) and safety/arrival messages are exempt.",
     )
     repeat_interval_s: float = _p(
         5.0,
@@ -130,6 +156,15 @@ class GuidanceParams:
         "'arrived' inside this distance of the goal: HARDWARE.md §7 suggests 1–1.5 m for ranging noise "
         "and body NLOS; 1 m is within reach of a long cane.",
     )
+    arrival_lead_s: float = _p(
+        0.5,
+        "s",
+        0.0,
+        3.0,
+        "'arrived' is said this many seconds of walking before the arrival radius: a user stops 0.5–1.5 s "
+        "after hearing it, so they come to a halt inside the radius instead of walking on past the goal "
+        "(often into the furniture the destination is).",
+    )
     arrival_confirm_fixes: int = _p(
         3,
         "fixes",
@@ -146,13 +181,87 @@ class GuidanceParams:
         "steering moves on to the following waypoint inside this radius (or once the user is past the "
         "waypoint along the path): ~one stride, so corners are not cut into furniture.",
     )
-    corner_lead_s: float = _p(
+    lookahead_m: float = _p(
         1.0,
+        "m",
+        0.2,
+        5.0,
+        "pure pursuit: guidance steers at the route point this far ahead of the user's projection on "
+        "the route, so a sideways drift of e metres is corrected by atan(e / lookahead) as well as a "
+        "heading error. About one reaction time of walking.",
+    )
+    body_radius_m: float = _p(
+        0.25,
+        "m",
+        0.0,
+        1.0,
+        "the user's body radius for the look-ahead collision check (the same as planning.body_radius_m).",
+    )
+    avoid_ahead_s: float = _p(
+        2.0,
         "s",
         0.0,
+        10.0,
+        "if walking on along the current heading would bring the body within safety_buffer_m of an "
+        "obstacle of the map within this time, the correction is said at once (no dwell, no gap). "
+        "Beyond stop_ahead_s it only matters if larger: 2.5 s measured no better than 2.0 s (the "
+        "nudge was overtaken by the stop), 3 s worse.",
+    )
+    stop_ahead_s: float = _p(
+        2.0,
+        "s",
+        0.0,
+        10.0,
+        "the same check within this time says 'stop' (SAFETY): a user reacting 1.5 s late at 1 m/s "
+        "still stops in front of it. 0 = never.",
+    )
+    safety_buffer_m: float = _p(
+        0.1,
+        "m",
+        0.0,
+        1.0,
+        "clearance beyond the body radius the look-ahead check keeps: what the position fix may be off "
+        "by sideways most of the time, without stopping the user in every aisle.",
+    )
+    sharp_turn_deg: float = _p(
+        60.0,
+        "deg",
+        0.0,
+        180.0,
+        "a corner turning more than this gets 'stop' one reaction time before it (0 = never): a walking "
+        "turn started 0.5–1.5 s late lands up to a metre wide; standing, the turn is made on the spot.",
+    )
+    corner_stop_m: float = _p(
+        0.3,
+        "m",
+        0.0,
         3.0,
-        "the next waypoint becomes the target this many seconds of walking early (up to twice the pass "
-        "radius), so the turn prompt arrives one reaction time before the corner.",
+        "'stop' for a sharp corner comes when the user is this much plus one reaction time of walking "
+        "from it, so most people stop at the corner, few past it.",
+    )
+    cone_deg: float = _p(
+        15.0,
+        "deg",
+        0.0,
+        60.0,
+        "a direction asked for must keep clear even if carried out this far off either way (people "
+        "turn to ~±15°): near an obstacle the request leans away from it until the cone is clear.",
+    )
+    cone_s: float = _p(
+        2.0,
+        "s",
+        0.0,
+        10.0,
+        "how far ahead (in walking time, at least 0.7 m/s) the cone must be clear: one reaction time "
+        "for the next correction.",
+    )
+    max_lean_deg: float = _p(
+        60.0,
+        "deg",
+        0.0,
+        90.0,
+        "the request leans at most this far from the route's own direction; beyond it the stop "
+        "check and a new route take over.",
     )
     callout_distances_m: tuple[float, ...] = _seq(
         (6.0, 3.0),
@@ -178,19 +287,29 @@ class GuidanceParams:
         "a callout held back by the prompt gap is dropped once it is this old (its distance is stale).",
     )
     off_route_m: float = _p(
-        1.0,
+        0.4,
         "m",
         0.3,
         10.0,
-        "further than this from the route polyline is off route: several times the paper's 12 cm RMSE, "
-        "below a room-scale detour.",
+        "further than this from the route polyline is off route (a new route from where the user is): "
+        "the paper's room has 1.0–1.2 m aisles, so 1 m off route is already inside the furniture; "
+        "0.4 m is ~1.5× the fix error's 90th percentile.",
+    )
+    reroute_m: float = _p(
+        0.25,
+        "m",
+        0.05,
+        5.0,
+        "further than this beside the route, where the straight way back to the pursuit point would "
+        "pass an obstacle closer than safety_buffer_m, a new route is asked for at once and silently.",
     )
     off_route_confirm_s: float = _p(
-        2.0,
+        0.5,
         "s",
         0.0,
         30.0,
-        "off route must last this long before a replan is asked for, so one NLOS-biased fix does not.",
+        "off route must last this long before a replan is asked for, so one NLOS-biased fix does not "
+        "(the positioner's filter already smooths over ~0.5 s).",
     )
     replan_retry_s: float = _p(
         5.0,
@@ -273,6 +392,11 @@ class GuidanceParams:
             raise ConfigError(
                 f"guidance.rotate_deg ({self.rotate_deg}) must exceed straight_deg + 2 × hysteresis_deg "
                 f"({self.straight_deg + 2 * h})"
+            )
+        if self.slight_deg > 0 and not self.straight_deg < self.slight_deg < self.rotate_deg - h:
+            raise ConfigError(
+                f"guidance.slight_deg ({self.slight_deg}) must be 0 (off) or between straight_deg "
+                f"({self.straight_deg}) and rotate_deg − hysteresis_deg ({self.rotate_deg - h})"
             )
         if not self.rotate_deg + h < 180.0:
             raise ConfigError(

@@ -1,11 +1,14 @@
 """Where the user is relative to a route polyline: distance to it, progress along it, next waypoint.
 
 Pure 2-D geometry in the map frame (metres). Waypoints come from the planner (start first, goal
-last); consecutive duplicates are dropped so every segment has a length.
+last); consecutive duplicates are dropped so every segment has a length. Progress is an arc
+length ``s`` along the polyline (0 at the start); guidance steers at the point a look-ahead
+distance further on (pure pursuit), which corrects a sideways drift as well as a heading error.
 """
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import math
 from collections.abc import Sequence
@@ -113,6 +116,54 @@ class RouteGeometry:
                 continue
             break
         return i
+
+    def locate(self, p: Point, s_from_m: float, window_m: float) -> tuple[float, float]:
+        """Arc length and signed cross-track distance of ``p`` on the route near progress ``s_from_m``.
+
+        Only segments reaching into ``[s_from_m − window_m, s_from_m + window_m]`` are searched
+        (a walker does not teleport, and a route that folds back past a table must not capture
+        them on the far leg). The nearest of those wins, clamped to its ends. Cross-track > 0 =
+        the user is to the right of the route's direction.
+        """
+        pts = self.points
+        if len(pts) == 1:
+            return 0.0, 0.0
+        best = (math.inf, 0.0, 0.0)
+        lo, hi = s_from_m - window_m, s_from_m + window_m
+        for i, (a, b) in enumerate(itertools.pairwise(pts)):
+            if self.cum_m[i + 1] < lo:
+                continue
+            if self.cum_m[i] > hi:
+                break
+            u, d = project_to_segment(p, a, b)
+            uc = min(1.0, max(0.0, u))
+            if d < best[0] - 1e-12:
+                seg = self.cum_m[i + 1] - self.cum_m[i]
+                dx, dy = b[0] - a[0], b[1] - a[1]
+                # right of the direction of travel in a compass frame (x east, y north): cross < 0
+                cross = dx * (p[1] - a[1]) - dy * (p[0] - a[0])
+                side = -1.0 if cross > 0 else 1.0
+                best = (d, self.cum_m[i] + uc * seg, side * d)
+        return best[1], best[2]
+
+    def point_at(self, s_m: float) -> Point:
+        """The point of the polyline at arc length ``s_m`` (clamped to the route)."""
+        pts = self.points
+        if len(pts) == 1 or s_m <= 0.0:
+            return pts[0]
+        if s_m >= self.length_m:
+            return pts[-1]
+        i = bisect.bisect_right(self.cum_m, s_m) - 1
+        a, b = pts[i], pts[i + 1]
+        seg = self.cum_m[i + 1] - self.cum_m[i]
+        f = (s_m - self.cum_m[i]) / seg
+        return (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]))
+
+    def index_after(self, s_m: float) -> int:
+        """The first waypoint strictly ahead of arc length ``s_m`` (the goal once on the last leg)."""
+        if len(self.points) == 1:
+            return 0
+        return min(self.last_index, max(1, bisect.bisect_right(self.cum_m, s_m + 1e-9)))
 
     def remaining_m(self, p: Point, index: int) -> float:
         """Distance still to walk: to waypoint ``index`` straight, then along the route."""

@@ -1,9 +1,15 @@
-"""Clearance around obstacles: the body-radius inflation and the wall-distance cost.
+"""Clearance around obstacles: the lethal body-radius inflation, the safety band, the wall cost.
 
-A cell is *inflated* (closed to the walker's centre) when its centre is closer than the body
-radius to the edge of an obstacle cell; the map edge counts as an obstacle. Free cells near
-obstacles get a cost multiplier ``1 + wall_cost * exp(-decay * (clearance - body_radius))``,
-like Nav2's inflation layer, so the planner prefers the middle of a passage where there is room.
+Two tiers, as in Nav2's inflation layer (lethal / inscribed, then a decaying cost):
+
+* *lethal*: a cell is *inflated* (closed to the walker's centre) when its centre is closer than
+  the body radius to the edge of an obstacle cell; the map edge counts as an obstacle;
+* *safety band*: clearance in ``[body, body + safety_margin)``; open, but a step there costs
+  ``1 + wall_cost + safety_cost × depth`` (depth 1 at the lethal edge, 0 at the band's outer
+  edge), so a route only squeezes through where there is no reasonable detour, and then along
+  the middle of the gap;
+* beyond the band ``1 + wall_cost · exp(−decay · (clearance − body − margin))``, zero past
+  ``wall_cost_range_m``: the middle of a passage is preferred where there is room.
 """
 
 from __future__ import annotations
@@ -37,10 +43,21 @@ def inflate(blocked: np.ndarray, resolution_m: float, body_radius_m: float) -> n
 
 def cost_multipliers(clear_m: np.ndarray, params: PlanningParams) -> np.ndarray:
     """Step-cost multipliers (≥ 1) from clearance; 1 beyond the wall-cost range."""
-    excess = np.maximum(clear_m - params.body_radius_m, 0.0)
-    extra = params.wall_cost * np.exp(-params.wall_cost_decay_per_m * excess)
-    extra[excess > params.wall_cost_range_m] = 0.0
+    body, margin = params.body_radius_m, params.safety_margin_m
+    beyond = np.maximum(clear_m - body - margin, 0.0)
+    extra = params.wall_cost * np.exp(-params.wall_cost_decay_per_m * beyond)
+    extra[beyond > params.wall_cost_range_m] = 0.0
+    if margin > 0.0:
+        depth = np.clip((body + margin - clear_m) / margin, 0.0, 1.0)
+        extra = extra + params.safety_cost * depth
     return 1.0 + np.round(extra / COST_STEP) * COST_STEP
+
+
+def safety_band(clear_m: np.ndarray, params: PlanningParams) -> np.ndarray:
+    """Free cells inside the safety band (closer than body radius + safety margin to an obstacle)."""
+    return (clear_m >= params.body_radius_m - 1e-9) & (
+        clear_m < params.body_radius_m + params.safety_margin_m - 1e-9
+    )
 
 
 def walker_grid(

@@ -18,7 +18,7 @@ def _p(default: float, unit: str, lo: float, hi: float, doc: str) -> Any:
 
 @dataclass(frozen=True, slots=True)
 class PlanningParams:
-    """Clearance, wall-distance cost, snapping and waypoint tunables of :class:`RoutePlanner`."""
+    """Clearance (lethal body radius, safety band), wall cost, snapping and waypoint tunables."""
 
     body_radius_m: float = _p(
         0.25,
@@ -28,20 +28,38 @@ class PlanningParams:
         "half the shoulder width of an adult (~0.45 m) plus a little: the walker's centre stays this "
         "far from every obstacle, so shoulders do not brush furniture.",
     )
+    safety_margin_m: float = _p(
+        0.3,
+        "m",
+        0.0,
+        1.0,
+        "width of the safety band beyond the body radius (Nav2's lethal / inscribed split): a walker "
+        "guided by voice tracks a line only to ~±0.2 m (0.5–1.5 s reactions, 10–30° corrections) and "
+        "the UWB fix adds ~0.1 m, so routes keep this much room wherever the room allows it.",
+    )
+    safety_cost: float = _p(
+        30.0,
+        "×",
+        0.0,
+        100.0,
+        "extra cost factor of a step at the lethal edge of the safety band, falling linearly to "
+        "wall_cost at its outer edge: a route passes through the band only where the room leaves "
+        "no detour shorter than ~safety_cost × the squeezed length, and then along its middle.",
+    )
     wall_cost: float = _p(
         1.5,
         "×",
         0.0,
         20.0,
-        "extra cost factor of a step right at the edge of the inflation (Nav2 inflation-layer idea): "
-        "1.5 makes a step hugging a wall 2.5× as dear, so routes keep to the middle where there is room.",
+        "extra cost factor of a step at the outer edge of the safety band (Nav2 inflation-layer "
+        "idea), decaying with clearance: routes keep to the middle of a passage where there is room.",
     )
     wall_cost_decay_per_m: float = _p(
         4.0,
         "1/m",
         0.1,
         50.0,
-        "exponential fall-off of the wall cost with clearance beyond the body radius "
+        "exponential fall-off of the wall cost with clearance beyond the safety band "
         "(Nav2 cost_scaling_factor): the extra cost halves every ~0.17 m.",
     )
     wall_cost_range_m: float = _p(
@@ -49,7 +67,7 @@ class PlanningParams:
         "m",
         0.0,
         5.0,
-        "clearance beyond the body radius past which no wall cost applies: a 2 m corridor has no "
+        "clearance beyond the safety band past which no wall cost applies: a 2 m corridor has no "
         "preferred line once its middle is reached, and a long detour is never worth it.",
     )
     max_snap_m: float = _p(

@@ -17,7 +17,7 @@ from uwbnav.errors import PlanError
 from uwbnav.frames import bearing_deg
 from uwbnav.planning.dstar_lite import DStarLite
 from uwbnav.planning.grid import Cell, OccupancyGrid
-from uwbnav.planning.inflation import walker_grid
+from uwbnav.planning.inflation import clearance_m, cost_multipliers, safety_band
 from uwbnav.planning.navmap import NavMap
 from uwbnav.planning.params import PlanningParams
 from uwbnav.planning.waypoints import polyline_length, simplify
@@ -85,11 +85,32 @@ class RoutePlanner:
 
     def _set_map(self, navmap: NavMap) -> None:
         self.navmap = navmap
-        inflated, cost = walker_grid(navmap.grid, navmap.resolution_m, self.params)
-        #: True where the walker's centre may not be: obstacles and their inflation.
-        self.inflated: np.ndarray = inflated
+        p = self.params
+        blocked = np.asarray(navmap.grid, dtype=bool)
+        #: Metres from each cell centre to the nearest obstacle edge (0 inside obstacles).
+        self.clearance: np.ndarray = clearance_m(blocked, navmap.resolution_m)
+        #: True where the walker's centre may not be: obstacles and their inflation (lethal).
+        self.inflated: np.ndarray = blocked | (self.clearance < p.body_radius_m - 1e-9)
+        #: Free cells in the safety band: open, but only where the room leaves no other way.
+        self.band: np.ndarray = safety_band(self.clearance, p) & ~self.inflated
+        cost = cost_multipliers(self.clearance, p)
+        cost[self.inflated] = 1.0
         #: Step-cost multiplier per cell (1 = no wall cost).
         self.cost: np.ndarray = cost
+
+    def clearance_at(self, x_m: float, y_m: float) -> float:
+        """Metres from the point's cell centre to the nearest obstacle edge of the current map.
+
+        0 inside an obstacle or off the map (the map edge is a wall). For guidance: how much
+        room the walker has where the fix puts them.
+        """
+        nav = self.navmap
+        if not (math.isfinite(x_m) and math.isfinite(y_m)):
+            return 0.0
+        cell = nav.world_to_cell(x_m, y_m)
+        if not nav.in_bounds(cell):
+            return 0.0
+        return float(self.clearance[cell])
 
     # -- planning -----------------------------------------------------------------------------
 
@@ -272,7 +293,7 @@ class RoutePlanner:
             waypoints = list(path_xy)
         else:
             spacing = self.params.min_waypoint_spacing_m / nav.resolution_m
-            idx = simplify(cells, self.inflated, self.cost, min_spacing_cells=spacing)
+            idx = simplify(cells, self.inflated, self.cost, min_spacing_cells=spacing, band=self.band)
             waypoints = [path_xy[i] for i in idx]
         result = PlanResult(
             path_xy=path_xy,

@@ -1,9 +1,11 @@
 """From a cell path to a few waypoints: line-of-sight simplification on the walker's grid.
 
 A shortcut from waypoint ``i`` to a later path cell ``j`` is taken only if every cell the straight
-segment touches is free for the walker (the inflated grid, so the body radius still holds) and
-it runs no closer to walls than the path it replaces (its worst wall-cost multiplier is not
-above the replaced cells'). Fewer waypoints mean fewer prompts and a more natural walking line.
+segment touches is free for the walker (the inflated grid, so the body radius still holds), it
+enters the safety band only on cells the path itself crosses (a chord is never tangent to the
+lethal inflation where the path kept its distance), and it runs no closer to walls than the path
+it replaces (its worst wall-cost multiplier is not above the replaced cells'). Fewer waypoints
+mean fewer prompts and a more natural walking line.
 """
 
 from __future__ import annotations
@@ -51,18 +53,31 @@ def segment_cells(a: Cell, b: Cell) -> tuple[list[Cell], list[Cell]]:
     return out, corners
 
 
-def _shortcut_ok(blocked: np.ndarray, cost: np.ndarray | None, path: Sequence[Cell], i: int, j: int) -> bool:
+def _shortcut_ok(
+    blocked: np.ndarray,
+    cost: np.ndarray | None,
+    path: Sequence[Cell],
+    i: int,
+    j: int,
+    band: np.ndarray | None = None,
+) -> bool:
     cells, corners = segment_cells(path[i], path[j])
     rows, cols = blocked.shape
     for r, c in corners:
         if not (0 <= r < rows and 0 <= c < cols) or blocked[r, c]:
             return False
     worst_path = 1.0 if cost is None else max(float(cost[p]) for p in path[i : j + 1])
+    own: set[Cell] | None = None
     for r, c in cells:
         if not (0 <= r < rows and 0 <= c < cols) or blocked[r, c]:
             return False
         if cost is not None and cost[r, c] > worst_path + 1e-9:
             return False
+        if band is not None and band[r, c]:
+            if own is None:
+                own = set(path[i : j + 1])
+            if (r, c) not in own:
+                return False
     return True
 
 
@@ -72,8 +87,12 @@ def simplify(
     cost: np.ndarray | None = None,
     *,
     min_spacing_cells: float = 0.0,
+    band: np.ndarray | None = None,
 ) -> list[int]:
     """Indices into ``path`` of the waypoints (first and last always included).
+
+    ``band`` (bool, like ``blocked``) marks the safety band: a shortcut may cross a band cell
+    only if the path itself does.
 
     A waypoint closer than ``min_spacing_cells`` to the previous one is dropped when the
     shortcut past it is itself clear, so two prompts never come a step apart.
@@ -95,7 +114,7 @@ def simplify(
             j = min(i + 2 * step, n - 1)
             if j <= good:
                 break
-            if _shortcut_ok(blocked, cost, path, i, j):
+            if _shortcut_ok(blocked, cost, path, i, j, band):
                 good = j
                 if j == n - 1:
                     break
@@ -107,7 +126,7 @@ def simplify(
             lo, hi = good, bad
             while hi - lo > 1:
                 mid = (lo + hi) // 2
-                if _shortcut_ok(blocked, cost, path, i, mid):
+                if _shortcut_ok(blocked, cost, path, i, mid, band):
                     lo = mid
                 else:
                     hi = mid
@@ -119,7 +138,7 @@ def simplify(
     kept = [out[0]]
     for k in range(1, len(out) - 1):
         a, b, nxt = path[kept[-1]], path[out[k]], out[k + 1]
-        if math.dist(a, b) < min_spacing_cells and _shortcut_ok(blocked, cost, path, kept[-1], nxt):
+        if math.dist(a, b) < min_spacing_cells and _shortcut_ok(blocked, cost, path, kept[-1], nxt, band):
             continue
         kept.append(out[k])
     kept.append(out[-1])

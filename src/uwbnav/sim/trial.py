@@ -50,6 +50,11 @@ TIMEOUT_BASE_S = 45.0
 TIMEOUT_PER_M_S = 6.0
 #: Starts are drawn with at least this much room around the body (a person stands somewhere sane).
 START_CLEARANCE_M = 0.25
+#: Rearranged "during": the map file changes, at the latest, when the walker gets this close (plus
+#: the map watcher's latency in walking) to a cell the rearrangement changed. The premise of the
+#: scenario is that the system learns of the change while the user walks, in time; furniture
+#: that moves onto the user's path before the system can know is not a guidance failure.
+CHANGE_NOTICE_M = 1.5
 #: Destinations closer than this to the start are not a trip.
 MIN_TRIP_M = 2.0
 
@@ -342,12 +347,17 @@ def run_trial(spec: TrialSpec, *, timeout_s: float | None = None) -> TrialResult
         if spec.map_update == "during" and moved is not None:
             from uwbnav.daemon.mapwatch import MapWatcher
 
+            watch_s = float(cfg.map.watch_interval_s)
+            changed = np.argwhere(np.asarray(world_map.grid, bool) != np.asarray(nav.navmap.grid, bool))
             change = _MapChangePlan(
                 at_walked_m=float(rng_world.uniform(0.1, 0.35)) * optimal_m,
                 write=lambda: moved.save(daemon_path.parent, daemon_path.stem),
-                watcher=MapWatcher(
-                    daemon_path, load_map, navmap=nav.navmap, interval_s=float(cfg.map.watch_interval_s)
-                ),
+                watcher=MapWatcher(daemon_path, load_map, navmap=nav.navmap, interval_s=watch_s),
+                changed_xy=np.array([world_occ.cell_centre(int(r), int(c)) for r, c in changed])
+                if len(changed)
+                else np.zeros((0, 2)),
+                # the watcher needs up to two polls (change seen, then settled) before it reloads
+                notice_m=CHANGE_NOTICE_M + walker.speed_mps * 2.0 * watch_s,
             )
         result = _run(spec, nav, world, dest, optimal_m, limit, change)
         result.map_occ = map_occ
@@ -359,8 +369,20 @@ class _MapChangePlan:
     at_walked_m: float
     write: Callable[[], Any]
     watcher: Any
+    changed_xy: Any = None  # (n, 2) centres of the cells the rearrangement changed
+    notice_m: float = 0.0
     written_t: float | None = None
     next_poll_t: float = 0.0
+
+    def due(self, walked_m: float, xy: tuple[float, float]) -> bool:
+        """Write the new map now: the walked share is reached, or a changed cell is getting close."""
+        if walked_m >= self.at_walked_m:
+            return True
+        pts = self.changed_xy
+        if pts is None or not len(pts):
+            return False
+        d2 = (pts[:, 0] - xy[0]) ** 2 + (pts[:, 1] - xy[1]) ** 2
+        return bool(d2.min() <= self.notice_m**2)
 
 
 def _rearrange(spec: TrialSpec, rng: np.random.Generator, out_dir: Path) -> tuple[Any, Path]:
@@ -430,7 +452,7 @@ def _run(
             break
         if started_t is not None:
             if change is not None and map_changed_t is None:
-                if change.written_t is None and walker.walked_m - walked_at_start >= change.at_walked_m:
+                if change.written_t is None and change.due(walker.walked_m - walked_at_start, walker.xy):
                     change.write()
                     change.written_t = t
                 if t >= change.next_poll_t:
