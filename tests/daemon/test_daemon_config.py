@@ -20,6 +20,7 @@ from uwbnav.daemon.config import (
     update_markdown,
 )
 from uwbnav.errors import ConfigError
+from uwbnav.records import ButtonEvent
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -146,8 +147,18 @@ def test_update_markdown_rewrites_only_the_generated_part(tmp_path):
         update_markdown(p)
 
 
-@pytest.mark.parametrize("name", ["sim.toml", "helmet.toml"])
+@pytest.mark.parametrize("name", ["sim.toml", "sim-vi.toml", "helmet.toml"])
 def test_shipped_examples_validate(name):
     p = REPO / "examples" / name
     cfg = load_config(p)
     assert cfg.map.path is not None
+
+
+def test_bundled_vietnamese_config_selects_the_language():
+    from uwbnav.daemon.wiring import build_navigator
+
+    cfg = load_config(REPO / "examples" / "sim-vi.toml")
+    assert cfg.daemon.lang == "vi"
+    nav = build_navigator(cfg)
+    says = [r for r in nav.feed(ButtonEvent(0.0, "select")) if getattr(r, "TYPE", "") == "say"]
+    assert says and says[0].text == "cửa ra vào."  # the map sidecar's Vietnamese name
