@@ -152,3 +152,29 @@ def test_speed_and_wobble_stay_within_the_model() -> None:
         wob.append(w.wobble)
     rms = math.sqrt(float(np.mean(np.square(wob[500:]))))
     assert 0.5 * p.wobble_deg < rms < 1.6 * p.wobble_deg
+
+
+def _delays(params: WalkerParams, seed: int, n: int = 40) -> list[float]:
+    w = Walker(1.0, 1.0, 0.0, params, np.random.default_rng(seed))
+    for i in range(n):
+        w.hear(Say(10.0 * i, "go_straight", ""))
+    return [h.t_act - h.t_heard for h in w.queue]
+
+
+def test_reaction_time_is_a_personal_trait_with_small_jitter() -> None:
+    p = WalkerParams()
+    spans, bases = [], []
+    for seed in range(12):
+        d = _delays(p, seed)
+        assert all(p.reaction_min_s - 1e-9 <= x <= p.reaction_max_s + 1e-9 for x in d)
+        spans.append(max(d) - min(d))
+        bases.append(sum(d) / len(d))
+    assert max(spans) <= 2 * p.reaction_jitter_s + 1e-9, "one person's delays stay close together"
+    assert max(bases) - min(bases) > 0.5, "different people react at different speeds"
+
+
+def test_a_jitter_as_wide_as_the_range_gives_independent_delays_per_command() -> None:
+    p = WalkerParams(reaction_jitter_s=1.0)
+    d = _delays(p, 3, 200)
+    assert min(d) < 0.6 and max(d) > 1.4
+    assert all(0.5 - 1e-9 <= x <= 1.5 + 1e-9 for x in d)

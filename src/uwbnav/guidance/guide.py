@@ -43,6 +43,7 @@ from uwbnav.guidance.deviation import (
     direction_of,
 )
 from uwbnav.guidance.params import GuidanceParams
+from uwbnav.guidance.reaction import ReactionEstimator
 from uwbnav.guidance.route_geometry import RouteGeometry
 from uwbnav.records import Fix, Priority, Route, Say
 
@@ -116,7 +117,12 @@ class Guide:
         self._fix_t: float | None = None  # last fix of any quality
         self._valid_run = 0
         self._clearance: Callable[[float, float], float] | None = None
+        self._standing_believed = True
         self._hist: deque[tuple[float, float, float]] = deque()  # (t, x, y) of the last second
+        # the user, learnt across trips: reaction delay and cruising speed
+        self.reaction = ReactionEstimator(
+            prior_s=params.predict_s, window=params.reaction_samples, prior_speed_mps=_NOMINAL_SPEED_MPS
+        )
         self.last_said: Say | None = None
         self.clear()
 
@@ -192,6 +198,8 @@ class Guide:
         fresh = not continuing or route.reason in ("map_change", "off_route")
         if fresh:
             self._reset_steering()
+        if not continuing:
+            self._standing_believed = True  # the trip starts with the user standing at the button
         self._arrive_run = 0
         self._goal_done, self._turn_done = set(), set()
         self._prev_remaining = self._prev_turn_dist = None
@@ -243,6 +251,7 @@ class Guide:
         self._hist.append((t, fix.x_m, fix.y_m))
         while self._hist and t - self._hist[0][0] > _SPEED_BASELINE_S:
             self._hist.popleft()
+        self.reaction.on_speed(t, self._walk_speed_mps())
         self._valid_run += 1
         if self._state not in ("navigating", "lost"):
             return out
@@ -268,6 +277,7 @@ class Guide:
             elif dt > _RATE_GAP_S:
                 self._rate_dps = 0.0
         self._heading, self._heading_t = b, t
+        self.reaction.on_heading(t, b)
         if abs(self._rate_dps) > self._p.turning_rate_dps:
             self._turned_since_prompt = True
             self._still_since = None
@@ -534,9 +544,19 @@ class Guide:
 
     # -- steering ------------------------------------------------------------------------------
     def _arrival_radius_now(self) -> float:
-        """The arrival radius, widened by ``arrival_lead_s`` of walking: people stop a reaction late."""
+        """The arrival radius, widened by ``arrival_lead_s`` of walking: people stop a reaction late.
+
+        Only walking toward the goal brings them closer while they react, so the widening is
+        scaled by the cosine of the heading off the goal's direction (none walking past or away).
+        """
         p = self._p
-        return p.arrival_radius_m + min(self._walk_speed_mps(), 1.5) * p.arrival_lead_s
+        toward = 1.0
+        if self._geom is not None and self._pos is not None and self._heading is not None:
+            gx, gy = self._geom.goal
+            if math.hypot(gx - self._pos[0], gy - self._pos[1]) > 1e-6:
+                off = deviation_deg(bearing_deg(gx - self._pos[0], gy - self._pos[1]), self._heading)
+                toward = max(0.0, math.cos(math.radians(off)))
+        return p.arrival_radius_m + min(self._walk_speed_mps(), 1.5) * p.arrival_lead_s * toward
 
     def _predicted(self) -> tuple[tuple[float, float], float]:
         """Where the user will be when a prompt said now takes effect: (position, progress).
@@ -546,7 +566,7 @@ class Guide:
         """
         g, p, pos, h = self._geom, self._p, self._pos, self._heading
         assert g is not None and pos is not None and h is not None
-        d = self._walk_speed_mps() * p.predict_s
+        d = self._walk_speed_mps() * self._delay_s()
         if d < 0.05:
             return pos, self._s
         ux, uy = heading_vector(h)
@@ -571,6 +591,10 @@ class Guide:
             return self._heading if self._heading is not None else 0.0
         return bearing_deg(tx - pos[0], ty - pos[1])
 
+    def _delay_s(self) -> float:
+        """The user's reaction delay: learnt from their turns, ``predict_s`` until then."""
+        return self.reaction.delay_s if self._p.reaction_samples > 0 else self._p.predict_s
+
     def _walk_speed_mps(self) -> float:
         """Speed over the last second of valid fixes (one-second baseline: fix noise averages out)."""
         hist = self._hist
@@ -586,7 +610,9 @@ class Guide:
         toward_dps = self._rate_dps * math.copysign(1.0, dev)
         if dev == 0.0 or toward_dps <= self._p.turning_rate_dps:
             return dev
-        lead = min(toward_dps * self._p.anticipation_s, self._p.max_anticipation_deg)
+        p = self._p
+        lead_s = max(0.0, p.anticipation_s + self._delay_s() - p.predict_s)
+        lead = min(toward_dps * lead_s, p.max_anticipation_deg)
         return math.copysign(max(0.0, abs(dev) - lead), dev)
 
     def _halt(self, t: float, out: list[Out], *, replan: bool) -> None:
@@ -595,6 +621,8 @@ class Guide:
         self._halt_t, self._halt_replan = t, replan
         self._halt_xy = self._pos
         self._last_direction_t = t
+        self._standing_believed = True
+        self.reaction.prompted(t, 0, self._heading, turning=False)
         self._say(t, "stop", out)
 
     def _sharp_corner_ahead(self) -> bool:
@@ -613,7 +641,7 @@ class Guide:
             return False
         if self._halt_xy is not None and math.dist(pos, self._halt_xy) < _CORNER_STOP_AGAIN_M:
             return False  # just set off from a stop: this corner is the one turned at
-        return g.distance_to(pos, self._k) <= v * p.predict_s + p.corner_stop_m
+        return g.distance_to(pos, self._k) <= v * self._delay_s() + p.corner_stop_m
 
     def _ray_clear(self, x: float, y: float, bearing: float, dist_m: float, need_m: float) -> bool:
         """True if every point of the ray from (x, y) along ``bearing`` for ``dist_m`` has room."""
@@ -639,7 +667,7 @@ class Guide:
         p = self._p
         x, y = pos
         need = min(p.body_radius_m + p.safety_buffer_m, self._clearance(x, y) - 0.02)
-        dist = max(self._walk_speed_mps(), _NOMINAL_SPEED_MPS) * p.cone_s
+        dist = max(self._walk_speed_mps(), self.reaction.speed_mps) * p.cone_s
         cone = p.cone_deg
 
         def safe(b: float) -> bool:
@@ -767,7 +795,7 @@ class Guide:
                 # nudge ends by itself, so there is nothing to stop after "slight".
                 if self._announced in (SLIGHT_LEFT, SLIGHT_RIGHT):
                     pass
-                elif self._flight_standing and self._walk_speed_mps() < _WALKING_MPS:
+                elif self._flight_standing:
                     # turning on the spot: "stop" ends it without setting off at a guessed angle;
                     # standing, the user is then sent off exactly along the heading measured
                     self._halt(t, out, replan=False)
@@ -806,7 +834,12 @@ class Guide:
         self._last_direction_t = t
         self._turned_since_prompt = False
         self._flight, self._flight_t = (None, t) if cmd == GO_STRAIGHT else (cmd, t)
-        self._flight_standing = self._walk_speed_mps() < _STANDING_MPS
+        # Standing: measured (fix noise reads 0.2–0.4 m/s while the head turns, so also what the
+        # user was last told: a new trip starts standing, "stop" and "rotate" leave them standing).
+        self._flight_standing = self._walk_speed_mps() < _STANDING_MPS or self._standing_believed
+        self._standing_believed = cmd in (ROTATE_LEFT, ROTATE_RIGHT)
+        turning = abs(self._rate_dps) > self._p.turning_rate_dps
+        self.reaction.prompted(t, direction_of(cmd), self._heading, turning=turning)
         self._say(t, cmd, out)
 
 

@@ -84,6 +84,15 @@ class GuidanceParams:
         "prompts are decided for where the user will be this long from now (walking on at the measured "
         "speed): people act on a prompt 0.5–1.5 s after hearing it, so the prompt comes that much early.",
     )
+    reaction_samples: int = _p(
+        9,
+        "prompts",
+        0,
+        50,
+        "the user's own reaction delay is learnt from the last this many turn prompts (time to the "
+        "turn's onset, median with predict_s as a prior) and replaces predict_s in the prediction, the "
+        "corner stop and the go-straight lead: reaction time is a personal trait. 0 = off.",
+    )
     prompt_effect_s: float = _p(
         2.0,
         "s",
@@ -216,12 +225,13 @@ class GuidanceParams:
         "still stops in front of it. 0 = never.",
     )
     safety_buffer_m: float = _p(
-        0.1,
+        0.15,
         "m",
         0.0,
         1.0,
         "clearance beyond the body radius the look-ahead check keeps: what the position fix may be off "
-        "by sideways most of the time, without stopping the user in every aisle.",
+        "by sideways most of the time (the fix's 1σ estimate is ~0.18 m), without stopping the user "
+        "in every aisle. Simulated: 0.1 m 85.5 %, 0.15–0.2 m 90.5 %, 0.3 m 84 % static success.",
     )
     sharp_turn_deg: float = _p(
         60.0,

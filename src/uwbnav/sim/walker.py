@@ -1,7 +1,10 @@
 """A person who follows spoken instructions: knows nothing of the map or the path, only what they hear.
 
-Behaviour, per command (each acted on after a reaction delay of ``reaction_min_s``–
-``reaction_max_s``, in the order heard):
+Behaviour, per command (each acted on after a reaction delay, in the order heard). Reaction time
+is a trait of the person: each trip draws a personal base delay in ``reaction_min_s``–
+``reaction_max_s``, and each command's delay is that base ± ``reaction_jitter_s`` (uniform, kept
+inside the range). A jitter of at least the range's width (1.0 s) gives the old model, an
+independent U(``reaction_min_s``, ``reaction_max_s``) per command: the stress case.
 
 * ``go_straight``: stop turning, walk ahead (start walking if standing).
 * ``turn_left`` / ``turn_right``: keep walking, slowed to ``turn_walk_factor``, and turn that way
@@ -53,6 +56,14 @@ class WalkerParams:
     speed_max_mps: float = _p(1.0, "m/s", 0.05, 3.0, "fastest walking speed indoors")
     reaction_min_s: float = _p(0.5, "s", 0.0, 5.0, "shortest delay from hearing a command to acting on it")
     reaction_max_s: float = _p(1.5, "s", 0.0, 5.0, "longest such delay")
+    reaction_jitter_s: float = _p(
+        0.15,
+        "s",
+        0.0,
+        5.0,
+        "per-command spread around the person's own base delay (drawn per trip in "
+        "reaction_min_s..reaction_max_s); >= the range width = independent delays per command",
+    )
     turn_rate_deg_s: float = _p(45.0, "deg/s", 1.0, 720.0, "turning rate while walking on")
     rotate_rate_deg_s: float = _p(70.0, "deg/s", 1.0, 720.0, "turning rate on the spot")
     turn_min_deg: float = _p(30.0, "deg", 0.0, 180.0, "smallest turn a person makes for 'turn left'")
@@ -95,6 +106,9 @@ class Walker:
         self.wobble = 0.0
         lo, hi = sorted((params.speed_min_mps, params.speed_max_mps))
         self.speed_mps = float(speed_mps) if speed_mps is not None else float(rng.uniform(lo, hi))
+        r_lo, r_hi = params.reaction_min_s, max(params.reaction_min_s, params.reaction_max_s)
+        #: this person's typical reaction delay (a trait: within-person spread is small)
+        self.reaction_base_s = float(rng.uniform(r_lo, r_hi))
         self.mode = "standing"  # standing | walking | turning | rotating | waiting | stopped | done
         self.turn_sign = 0  # +1 right (clockwise), -1 left
         self.turn_left_deg = 0.0
@@ -132,7 +146,10 @@ class Walker:
     def hear(self, say: Say) -> None:
         """A spoken instruction reached the user's ears at ``say.t``."""
         p = self.params
-        delay = float(self.rng.uniform(p.reaction_min_s, max(p.reaction_min_s, p.reaction_max_s)))
+        r_lo, r_hi = p.reaction_min_s, max(p.reaction_min_s, p.reaction_max_s)
+        j = p.reaction_jitter_s
+        lo, hi = max(r_lo, self.reaction_base_s - j), min(r_hi, self.reaction_base_s + j)
+        delay = float(self.rng.uniform(lo, hi)) if hi > lo else lo
         # One thing at a time: a command heard right after another is acted on after it.
         t_act = max(say.t + delay, self._last_act_t)
         self._last_act_t = t_act
