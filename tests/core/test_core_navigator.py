@@ -158,7 +158,9 @@ def test_missing_anchor_reported_once_and_recovery():
     out = nav.tick(5.0)
     lost = [o for o in out if isinstance(o, Status) and o.source == "anchor:A1"]
     assert len(lost) == 1 and lost[0].state == "lost"
-    assert not [o for o in nav.tick(8.0) if isinstance(o, Status)]
+    assert [o.command for o in out if isinstance(o, Say)] == ["anchor_lost"]  # said once, by voice
+    later = nav.tick(8.0)
+    assert not [o for o in later if isinstance(o, Status | Say)]
     back = nav.feed(Range(8.5, "A1", 2.0))
     assert any(isinstance(o, Status) and o.state == "ok" for o in back)
 
@@ -176,3 +178,35 @@ def test_bad_ranges_never_reach_guidance():
     nav = make()
     assert nav.feed(Range(0.0, "A1", float("nan"))) == []
     assert nav.last_fix is None
+
+
+def test_map_reload_with_moved_anchors_rebuilds_positioning():
+    from uwbnav.positioning import Positioner, anchors_from_dicts
+
+    old = [
+        {"id": f"A{i}", "x": x, "y": y, "z": 2.4}
+        for i, (x, y) in enumerate([(0, 0), (7, 0), (7, 7), (0, 7)], 1)
+    ]
+    new = [dict(a, x=a["x"] + 0.5) for a in old]
+
+    @dataclass
+    class AMap:
+        destinations: list
+        anchors: list
+
+    nav = Navigator(
+        AMap([Dest("door", 9.0, 9.0)], old),
+        Positioner(anchors_from_dicts(old, "old"), tag_height_m=1.7),
+        Planner(),
+        Guide(),
+        Selector(),
+        catalog=Catalog(),
+    )
+    out = nav.reload_map(1.0, AMap([Dest("door", 9.0, 9.0)], new))
+    assert any(isinstance(o, Status) and o.source == "positioning" and o.state == "restarted" for o in out)
+    assert [a.x_m for a in nav.positioner.anchors] == [0.5, 7.5, 7.5, 0.5]
+    assert nav.positioner.tag_height_m == 1.7
+    # the same anchors again: nothing to rebuild
+    kept = nav.positioner
+    nav.reload_map(2.0, AMap([Dest("door", 9.0, 9.0)], new))
+    assert nav.positioner is kept

@@ -22,6 +22,7 @@ import contextlib
 import logging
 import math
 import time
+import weakref
 from collections.abc import AsyncIterator, Callable
 from typing import Any
 
@@ -40,7 +41,9 @@ TRIP_TIMEOUT_S = 240.0
 #: The person gives up selecting after this many presses past the list length.
 SELECT_SLACK = 2
 
-_SESSIONS: dict[int, SimSession] = {}
+# id(cfg) -> (weak reference to that cfg, its session). The weak reference guards against a
+# new config object reusing a freed id and silently getting an old world.
+_SESSIONS: dict[int, tuple[weakref.ref, SimSession]] = {}
 
 
 class SimSession:
@@ -90,7 +93,8 @@ class SimSession:
     ) -> SimSession:
         """The session of a config (created on first use, shared by the three backends)."""
         key = id(cfg)
-        if key not in _SESSIONS:
+        known = _SESSIONS.get(key)
+        if known is None or known[0]() is not cfg:
             if navmap is None:
                 from uwbnav.planning import load_map
 
@@ -101,17 +105,20 @@ class SimSession:
                 body_radius_m=float(getattr(planning, "body_radius_m", 0.25)),
                 heading_offset_deg=float(cfg.imu.heading_offset_deg),
             )
-            _SESSIONS[key] = cls(
-                navmap,
-                seed=int(cfg.sim.seed),
-                speed=float(cfg.sim.speed),
-                pause_s=float(cfg.sim.pause_s),
-                trips=int(cfg.sim.trips),
-                params=params,
-                lang=str(cfg.daemon.lang),
-                wall=wall,
+            _SESSIONS[key] = (
+                weakref.ref(cfg),
+                cls(
+                    navmap,
+                    seed=int(cfg.sim.seed),
+                    speed=float(cfg.sim.speed),
+                    pause_s=float(cfg.sim.pause_s),
+                    trips=int(cfg.sim.trips),
+                    params=params,
+                    lang=str(cfg.daemon.lang),
+                    wall=wall,
+                ),
             )
-        return _SESSIONS[key]
+        return _SESSIONS[key][1]
 
     def _free_point(self, occ: Occupancy) -> tuple[float, float]:
         x0, x1, y0, y1 = occ.extent_m
