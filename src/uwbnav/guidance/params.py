@@ -8,26 +8,17 @@ blind wayfinding (HARDWARE.md §7: Wayfindr, NavCog) and the simulated-walker fi
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
-from typing import Any
+from dataclasses import dataclass, fields
 
 from uwbnav.errors import ConfigError
-
-
-def _p(default: float, unit: str, lo: float, hi: float, doc: str) -> Any:
-    return field(default=default, metadata={"unit": unit, "min": lo, "max": hi, "doc": doc})
-
-
-def _seq(default: tuple[float, ...], unit: str, lo: float, hi: float, doc: str) -> Any:
-    # min/max bound each element; the field itself is a tuple (a TOML array).
-    return field(default=default, metadata={"unit": unit, "min": lo, "max": hi, "doc": doc})
+from uwbnav.tunables import tunable
 
 
 @dataclass(frozen=True, slots=True)
 class GuidanceParams:
     """Tunables of the deviation-to-command mapping, arrival, callouts, off-route and position loss."""
 
-    straight_deg: float = _p(
+    straight_deg: float = tunable(
         10.0,
         "deg",
         5.0,
@@ -36,7 +27,7 @@ class GuidanceParams:
         "with one, 10° is where a 10–30° nudge stops overshooting on average, and the drift next to "
         "furniture stays under ~0.18 m per metre walked.",
     )
-    slight_deg: float = _p(
+    slight_deg: float = tunable(
         45.0,
         "deg",
         0.0,
@@ -44,7 +35,7 @@ class GuidanceParams:
         "|deviation| from straight_deg up to this is 'slight left/right' (0 = off: the paper's Fig. 5 "
         "table): people read 'slight' as 10–30°, so a small correction is not overdone as a full turn.",
     )
-    rotate_deg: float = _p(
+    rotate_deg: float = tunable(
         95.0,
         "deg",
         60.0,
@@ -53,7 +44,7 @@ class GuidanceParams:
         "user told 'turn' turns 30–90° on the spot and sets off, so beyond ~90° a turn always falls "
         "short (HARDWARE.md §7 puts rotate beyond ~120–135° for walking users).",
     )
-    hysteresis_deg: float = _p(
+    hysteresis_deg: float = tunable(
         4.0,
         "deg",
         0.0,
@@ -61,7 +52,7 @@ class GuidanceParams:
         "a command is kept until the deviation leaves its band by this much: HARDWARE.md §7 asks for "
         "5–10°, enough for BNO055 noise and head sway while walking.",
     )
-    anticipation_s: float = _p(
+    anticipation_s: float = tunable(
         1.0,
         "s",
         0.0,
@@ -69,14 +60,14 @@ class GuidanceParams:
         "while the user turns toward the target, 'go straight' fires this many seconds of turn early: "
         "NavCog users over-rotate ~17° and the stop cue must absorb the reaction time.",
     )
-    max_anticipation_deg: float = _p(
+    max_anticipation_deg: float = tunable(
         60.0,
         "deg",
         0.0,
         90.0,
         "cap on that early trigger, so a fast head flick never makes 'go straight' fire far too early.",
     )
-    predict_s: float = _p(
+    predict_s: float = tunable(
         1.0,
         "s",
         0.0,
@@ -84,7 +75,7 @@ class GuidanceParams:
         "prompts are decided for where the user will be this long from now (walking on at the measured "
         "speed): people act on a prompt 0.5–1.5 s after hearing it, so the prompt comes that much early.",
     )
-    reaction_samples: int = _p(
+    reaction_samples: int = tunable(
         9,
         "prompts",
         0,
@@ -93,7 +84,7 @@ class GuidanceParams:
         "turn's onset, median with predict_s as a prior) and replaces predict_s in the prediction, the "
         "corner stop and the go-straight lead: reaction time is a personal trait. 0 = off.",
     )
-    prompt_effect_s: float = _p(
+    prompt_effect_s: float = tunable(
         2.0,
         "s",
         0.5,
@@ -101,7 +92,7 @@ class GuidanceParams:
         "a turn prompt counts as in flight this long (reaction up to 1.5 s plus the turn) unless the "
         "turn is seen to start and settle; meanwhile the same request is not repeated or stacked.",
     )
-    turning_rate_dps: float = _p(
+    turning_rate_dps: float = tunable(
         25.0,
         "deg/s",
         5.0,
@@ -109,7 +100,7 @@ class GuidanceParams:
         "above this heading rate the user is turning: no new prompt until it settles (no pile-up); "
         "head sway while walking stays below it, a deliberate turn is 45–90°/s.",
     )
-    rate_tau_s: float = _p(
+    rate_tau_s: float = tunable(
         0.25,
         "s",
         0.02,
@@ -117,7 +108,7 @@ class GuidanceParams:
         "time constant of the heading-rate low-pass: rejects single-sample IMU jitter, still sees a turn "
         "start within a quarter second.",
     )
-    settle_s: float = _p(
+    settle_s: float = tunable(
         0.5,
         "s",
         0.1,
@@ -125,7 +116,7 @@ class GuidanceParams:
         "a user who turned after a turn prompt and then stood still this long, short of the target, "
         "hears the prompt again (no need to wait for the full repeat interval).",
     )
-    dwell_s: float = _p(
+    dwell_s: float = tunable(
         0.2,
         "s",
         0.0,
@@ -133,7 +124,7 @@ class GuidanceParams:
         "a new turn category must hold this long before it is spoken: a glance of the head-mounted IMU "
         "is shorter. 'Go straight' and prompts after a waypoint change skip it.",
     )
-    min_gap_s: float = _p(
+    min_gap_s: float = tunable(
         0.8,
         "s",
         0.0,
@@ -141,7 +132,7 @@ class GuidanceParams:
         "minimum time between two direction prompts (a short prompt takes ~0.6 s to say); the stop cue "
         "'go straight', 'stop', escalations (slight → turn) and safety/arrival messages are exempt.",
     )
-    repeat_interval_s: float = _p(
+    repeat_interval_s: float = tunable(
         5.0,
         "s",
         1.0,
@@ -149,7 +140,7 @@ class GuidanceParams:
         "a standing turn/rotate command is repeated no more often than this, and only while the user "
         "is not already turning toward the target.",
     )
-    reassure_interval_s: float = _p(
+    reassure_interval_s: float = tunable(
         10.0,
         "s",
         2.0,
@@ -157,7 +148,7 @@ class GuidanceParams:
         "'go straight' reassurance repeat: Wayfindr Rec 2.0 reassures every ~10 m; at indoor walking "
         "speed (~1 m/s) 10 s is the same order without talking over the room.",
     )
-    arrival_radius_m: float = _p(
+    arrival_radius_m: float = tunable(
         1.0,
         "m",
         0.2,
@@ -165,7 +156,7 @@ class GuidanceParams:
         "'arrived' inside this distance of the goal: HARDWARE.md §7 suggests 1–1.5 m for ranging noise "
         "and body NLOS; 1 m is within reach of a long cane.",
     )
-    arrival_lead_s: float = _p(
+    arrival_lead_s: float = tunable(
         0.5,
         "s",
         0.0,
@@ -174,7 +165,7 @@ class GuidanceParams:
         "after hearing it, so they come to a halt inside the radius instead of walking on past the goal "
         "(often into the furniture the destination is).",
     )
-    arrival_confirm_fixes: int = _p(
+    arrival_confirm_fixes: int = tunable(
         3,
         "fixes",
         1,
@@ -182,7 +173,7 @@ class GuidanceParams:
         "consecutive valid fixes inside the arrival radius before 'arrived' (HARDWARE.md §7: 'for a "
         "couple of updates'), so one noisy fix never ends a trip.",
     )
-    pass_radius_m: float = _p(
+    pass_radius_m: float = tunable(
         0.5,
         "m",
         0.1,
@@ -190,7 +181,7 @@ class GuidanceParams:
         "steering moves on to the following waypoint inside this radius (or once the user is past the "
         "waypoint along the path): ~one stride, so corners are not cut into furniture.",
     )
-    lookahead_m: float = _p(
+    lookahead_m: float = tunable(
         1.0,
         "m",
         0.2,
@@ -199,14 +190,14 @@ class GuidanceParams:
         "the route, so a sideways drift of e metres is corrected by atan(e / lookahead) as well as a "
         "heading error. About one reaction time of walking.",
     )
-    body_radius_m: float = _p(
+    body_radius_m: float = tunable(
         0.25,
         "m",
         0.0,
         1.0,
         "the user's body radius for the look-ahead collision check (the same as planning.body_radius_m).",
     )
-    avoid_ahead_s: float = _p(
+    avoid_ahead_s: float = tunable(
         2.0,
         "s",
         0.0,
@@ -216,7 +207,7 @@ class GuidanceParams:
         "Beyond stop_ahead_s it only matters if larger: 2.5 s measured no better than 2.0 s (the "
         "nudge was overtaken by the stop), 3 s worse.",
     )
-    stop_ahead_s: float = _p(
+    stop_ahead_s: float = tunable(
         2.0,
         "s",
         0.0,
@@ -224,7 +215,7 @@ class GuidanceParams:
         "the same check within this time says 'stop' (SAFETY): a user reacting 1.5 s late at 1 m/s "
         "still stops in front of it. 0 = never.",
     )
-    safety_buffer_m: float = _p(
+    safety_buffer_m: float = tunable(
         0.15,
         "m",
         0.0,
@@ -233,7 +224,7 @@ class GuidanceParams:
         "by sideways most of the time (the fix's 1σ estimate is ~0.18 m), without stopping the user "
         "in every aisle. Simulated: 0.1 m 85.5 %, 0.15–0.2 m 90.5 %, 0.3 m 84 % static success.",
     )
-    sharp_turn_deg: float = _p(
+    sharp_turn_deg: float = tunable(
         60.0,
         "deg",
         0.0,
@@ -241,7 +232,7 @@ class GuidanceParams:
         "a corner turning more than this gets 'stop' one reaction time before it (0 = never): a walking "
         "turn started 0.5–1.5 s late lands up to a metre wide; standing, the turn is made on the spot.",
     )
-    corner_stop_m: float = _p(
+    corner_stop_m: float = tunable(
         0.3,
         "m",
         0.0,
@@ -249,7 +240,7 @@ class GuidanceParams:
         "'stop' for a sharp corner comes when the user is this much plus one reaction time of walking "
         "from it, so most people stop at the corner, few past it.",
     )
-    cone_deg: float = _p(
+    cone_deg: float = tunable(
         15.0,
         "deg",
         0.0,
@@ -257,7 +248,7 @@ class GuidanceParams:
         "a direction asked for must keep clear even if carried out this far off either way (people "
         "turn to ~±15°): near an obstacle the request leans away from it until the cone is clear.",
     )
-    cone_s: float = _p(
+    cone_s: float = tunable(
         2.0,
         "s",
         0.0,
@@ -265,7 +256,7 @@ class GuidanceParams:
         "how far ahead (in walking time, at least 0.7 m/s) the cone must be clear: one reaction time "
         "for the next correction.",
     )
-    max_lean_deg: float = _p(
+    max_lean_deg: float = tunable(
         60.0,
         "deg",
         0.0,
@@ -273,7 +264,7 @@ class GuidanceParams:
         "the request leans at most this far from the route's own direction; beyond it the stop "
         "check and a new route take over.",
     )
-    callout_distances_m: tuple[float, ...] = _seq(
+    callout_distances_m: tuple[float, ...] = tunable(
         (6.0, 3.0),
         "m",
         0.5,
@@ -281,7 +272,7 @@ class GuidanceParams:
         "remaining route distances announced on approach to the goal: Wayfindr Rec 2.0 announces "
         "features 6 ± 1 m ahead; 3 m is added because the paper's room is only 7.5 m across.",
     )
-    turn_callout_m: float = _p(
+    turn_callout_m: float = tunable(
         2.0,
         "m",
         0.0,
@@ -289,14 +280,14 @@ class GuidanceParams:
         "'in N metres, turn left/right' this far before a waypoint with a real turn (0 = off): two "
         "strides of warning before the turn prompt itself.",
     )
-    callout_max_delay_s: float = _p(
+    callout_max_delay_s: float = tunable(
         2.0,
         "s",
         0.0,
         10.0,
         "a callout held back by the prompt gap is dropped once it is this old (its distance is stale).",
     )
-    off_route_m: float = _p(
+    off_route_m: float = tunable(
         0.4,
         "m",
         0.3,
@@ -305,7 +296,7 @@ class GuidanceParams:
         "the paper's room has 1.0–1.2 m aisles, so 1 m off route is already inside the furniture; "
         "0.4 m is ~1.5× the fix error's 90th percentile.",
     )
-    reroute_m: float = _p(
+    reroute_m: float = tunable(
         0.25,
         "m",
         0.05,
@@ -313,7 +304,7 @@ class GuidanceParams:
         "further than this beside the route, where the straight way back to the pursuit point would "
         "pass an obstacle closer than safety_buffer_m, a new route is asked for at once and silently.",
     )
-    off_route_confirm_s: float = _p(
+    off_route_confirm_s: float = tunable(
         0.5,
         "s",
         0.0,
@@ -321,21 +312,21 @@ class GuidanceParams:
         "off route must last this long before a replan is asked for, so one NLOS-biased fix does not "
         "(the positioner's filter already smooths over ~0.5 s).",
     )
-    replan_retry_s: float = _p(
+    replan_retry_s: float = tunable(
         5.0,
         "s",
         0.5,
         60.0,
         "if no new route arrived this long after a replan request, ask again.",
     )
-    stale_fix_s: float = _p(
+    stale_fix_s: float = tunable(
         1.5,
         "s",
         0.2,
         30.0,
         "no fix at all for this long: 'stop, position lost'. About 1.5 m of walking at indoor speed.",
     )
-    lost_confirm_s: float = _p(
+    lost_confirm_s: float = tunable(
         1.0,
         "s",
         0.1,
@@ -343,14 +334,14 @@ class GuidanceParams:
         "only invalid (degraded) fixes for this long: 'stop, position lost'. Shorter than stale_fix_s "
         "because the positioner is telling us positively that it does not know.",
     )
-    resume_confirm_fixes: int = _p(
+    resume_confirm_fixes: int = tunable(
         3,
         "fixes",
         1,
         50,
         "consecutive valid fixes needed after a loss before guidance resumes ('position found').",
     )
-    lost_repeat_s: float = _p(
+    lost_repeat_s: float = tunable(
         10.0,
         "s",
         2.0,
@@ -358,14 +349,14 @@ class GuidanceParams:
         "'stop, position lost' is repeated this often while the loss lasts, so the user is not left "
         "wondering whether the device died.",
     )
-    heading_stale_s: float = _p(
+    heading_stale_s: float = tunable(
         1.0,
         "s",
         0.1,
         30.0,
         "no heading sample for this long: 'stop, direction lost' (no direction can be given without it).",
     )
-    max_fix_error_m: float = _p(
+    max_fix_error_m: float = tunable(
         1.0,
         "m",
         0.05,

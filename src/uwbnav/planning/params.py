@@ -6,21 +6,16 @@ are config keys. See docs/planning.md for how each one shapes the route.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
-from typing import Any
+from dataclasses import dataclass
 
-from uwbnav.errors import ConfigError
-
-
-def _p(default: float, unit: str, lo: float, hi: float, doc: str) -> Any:
-    return field(default=default, metadata={"unit": unit, "min": lo, "max": hi, "doc": doc})
+from uwbnav.tunables import check_bounds, tunable
 
 
 @dataclass(frozen=True, slots=True)
 class PlanningParams:
     """Clearance (lethal body radius, safety band), wall cost, snapping and waypoint tunables."""
 
-    body_radius_m: float = _p(
+    body_radius_m: float = tunable(
         0.25,
         "m",
         0.0,
@@ -28,7 +23,7 @@ class PlanningParams:
         "half the shoulder width of an adult (~0.45 m) plus a little: the walker's centre stays this "
         "far from every obstacle, so shoulders do not brush furniture.",
     )
-    safety_margin_m: float = _p(
+    safety_margin_m: float = tunable(
         0.3,
         "m",
         0.0,
@@ -37,7 +32,7 @@ class PlanningParams:
         "guided by voice tracks a line only to ~±0.2 m (0.5–1.5 s reactions, 10–30° corrections) and "
         "the UWB fix adds ~0.1 m, so routes keep this much room wherever the room allows it.",
     )
-    safety_cost: float = _p(
+    safety_cost: float = tunable(
         30.0,
         "×",
         0.0,
@@ -46,7 +41,7 @@ class PlanningParams:
         "wall_cost at its outer edge: a route passes through the band only where the room leaves "
         "no detour shorter than ~safety_cost × the squeezed length, and then along its middle.",
     )
-    wall_cost: float = _p(
+    wall_cost: float = tunable(
         1.5,
         "×",
         0.0,
@@ -54,7 +49,7 @@ class PlanningParams:
         "extra cost factor of a step at the outer edge of the safety band (Nav2 inflation-layer "
         "idea), decaying with clearance: routes keep to the middle of a passage where there is room.",
     )
-    wall_cost_decay_per_m: float = _p(
+    wall_cost_decay_per_m: float = tunable(
         4.0,
         "1/m",
         0.1,
@@ -62,7 +57,7 @@ class PlanningParams:
         "exponential fall-off of the wall cost with clearance beyond the safety band "
         "(Nav2 cost_scaling_factor): the extra cost halves every ~0.17 m.",
     )
-    wall_cost_range_m: float = _p(
+    wall_cost_range_m: float = tunable(
         0.8,
         "m",
         0.0,
@@ -70,7 +65,7 @@ class PlanningParams:
         "clearance beyond the safety band past which no wall cost applies: a 2 m corridor has no "
         "preferred line once its middle is reached, and a long detour is never worth it.",
     )
-    max_snap_m: float = _p(
+    max_snap_m: float = tunable(
         1.0,
         "m",
         0.0,
@@ -79,14 +74,14 @@ class PlanningParams:
         "this far away (UWB fixes scatter ~0.1–0.3 m, so a fix against a wall is common); further is "
         "reported as unreachable rather than guessed.",
     )
-    waypoint_reached_m: float = _p(
+    waypoint_reached_m: float = tunable(
         0.35,
         "m",
         0.05,
         2.0,
         "a waypoint counts as passed within this distance: about 3× the UWB RMSE of the paper (11.9 cm).",
     )
-    min_waypoint_spacing_m: float = _p(
+    min_waypoint_spacing_m: float = tunable(
         0.3,
         "m",
         0.0,
@@ -95,10 +90,4 @@ class PlanningParams:
     )
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            v = getattr(self, f.name)
-            lo, hi = f.metadata["min"], f.metadata["max"]
-            if not isinstance(v, int | float) or isinstance(v, bool) or not (lo <= v <= hi):
-                raise ConfigError(
-                    f"planning.{f.name} must be a number in [{lo}, {hi}] {f.metadata['unit']}, got {v!r}"
-                )
+        check_bounds(self, "planning")

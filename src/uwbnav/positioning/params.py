@@ -7,70 +7,65 @@ docs/positioning.md for the figures).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
-from typing import Any
+from dataclasses import dataclass
 
-from uwbnav.errors import ConfigError
-
-
-def _p(default: float, unit: str, lo: float, hi: float, doc: str) -> Any:
-    return field(default=default, metadata={"unit": unit, "min": lo, "max": hi, "doc": doc})
+from uwbnav.tunables import check_bounds, tunable
 
 
 @dataclass(frozen=True, slots=True)
 class PositioningParams:
     """Tunables of the solvers, the filter and the fix quality flag."""
 
-    range_sigma_m: float = _p(
+    range_sigma_m: float = tunable(
         0.08,
         "m",
         0.005,
         1.0,
         "1σ LOS range noise: the LIAS recordings show a range-residual MAD of 6.6 cm.",
     )
-    accel_sigma_mps2: float = _p(
+    accel_sigma_mps2: float = tunable(
         1.0,
         "m/s²",
         0.05,
         10.0,
         "walking-model acceleration noise: a pedestrian starts, stops and turns at ~1 m/s².",
     )
-    offset_prior_sigma_m: float = _p(
+    offset_prior_sigma_m: float = tunable(
         0.3,
         "m",
         0.0,
         2.0,
         "1σ of the unknown common range offset before calibration (DW1000 ranges read 10–27 cm long).",
     )
-    calibrated_offset_sigma_m: float = _p(
+    calibrated_offset_sigma_m: float = tunable(
         0.03,
         "m",
         0.0,
         1.0,
         "1σ of what is left of the common offset after a calibration: a few cm of drift.",
     )
-    offset_walk_m: float = _p(
+    offset_walk_m: float = tunable(
         0.003,
         "m/√s",
         0.0,
         0.1,
         "random walk of the common offset (antenna delay drifts slowly with temperature).",
     )
-    gate_sigma: float = _p(
+    gate_sigma: float = tunable(
         3.0,
         "σ",
         1.0,
         10.0,
         "innovation gate: a range further than this from the prediction is not applied (HARDWARE.md §1.4).",
     )
-    gate_floor_m: float = _p(
+    gate_floor_m: float = tunable(
         0.25,
         "m",
         0.0,
         2.0,
         "never gate a range closer than this to its prediction, so a confident filter is not starved.",
     )
-    nlos_gate_m: float = _p(
+    nlos_gate_m: float = tunable(
         0.5,
         "m",
         0.05,
@@ -78,28 +73,28 @@ class PositioningParams:
         "robust fix: a range this much longer than the other anchors predict is rejected as NLOS; a body "
         "in the path adds 0.3–1 m, while per-anchor bias left after calibration is 10–15 cm.",
     )
-    min_range_m: float = _p(
+    min_range_m: float = tunable(
         -0.3,
         "m",
         -5.0,
         0.0,
         "ranges below this are rejected: DW1000 ranges go slightly negative at very short range only.",
     )
-    max_range_m: float = _p(
+    max_range_m: float = tunable(
         60.0,
         "m",
         1.0,
         300.0,
         "ranges above this are rejected as corrupt (indoor DWM1000 links do not reach further).",
     )
-    epoch_window_s: float = _p(
+    epoch_window_s: float = tunable(
         0.3,
         "s",
         0.01,
         5.0,
         "ls/robust: ranges this close in time form one epoch (one range per anchor).",
     )
-    max_gap_s: float = _p(
+    max_gap_s: float = tunable(
         1.0,
         "s",
         0.1,
@@ -107,7 +102,7 @@ class PositioningParams:
         "filter: after this long without an applied range the track restarts from a robust fix: a walker "
         "covers ~1.3 m in 1 s, and one range applied to so wide a prior can drag it the wrong way.",
     )
-    gated_fraction_max: float = _p(
+    gated_fraction_max: float = tunable(
         0.25,
         "",
         0.0,
@@ -115,28 +110,28 @@ class PositioningParams:
         "filter: when more than this share of the last 3 rounds of ranges was gated, the fix is not valid "
         "(the track and the ranges disagree; a lone NLOS spike is fine, a pattern is not).",
     )
-    anchor_stale_s: float = _p(
+    anchor_stale_s: float = tunable(
         1.5,
         "s",
         0.1,
         30.0,
         "an anchor whose last applied range is older than this no longer counts towards a valid fix.",
     )
-    max_error_m: float = _p(
+    max_error_m: float = tunable(
         0.6,
         "m",
         0.05,
         10.0,
         "a fix with a larger 1σ horizontal error estimate is marked invalid: wrong side of a doorway.",
     )
-    max_residual_m: float = _p(
+    max_residual_m: float = tunable(
         0.3,
         "m",
         0.01,
         5.0,
         "ls/robust: a fix whose RMS range residual exceeds this is marked invalid (inconsistent ranges).",
     )
-    max_speed_mps: float = _p(
+    max_speed_mps: float = tunable(
         2.5,
         "m/s",
         0.5,
@@ -145,10 +140,4 @@ class PositioningParams:
     )
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            v = getattr(self, f.name)
-            lo, hi = f.metadata["min"], f.metadata["max"]
-            if isinstance(v, bool) or not isinstance(v, int | float) or not (lo <= v <= hi):
-                raise ConfigError(
-                    f"positioning.{f.name} = {v!r} is outside [{lo}, {hi}] {f.metadata['unit']}"
-                )
+        check_bounds(self, "positioning")

@@ -14,26 +14,27 @@ re-calibration jumps.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from uwbnav.frames import wrap360
 from uwbnav.records import Heading
-
-
-def _p(default: float, unit: str, lo: float, hi: float, doc: str) -> float:
-    return field(default=default, metadata={"unit": unit, "min": lo, "max": hi, "doc": doc})  # type: ignore[return-value]
+from uwbnav.tunables import tunable
 
 
 @dataclass(frozen=True)
 class ImuParams:
     """Heading error model."""
 
-    sigma_deg: float = _p(1.5, "deg", 0.0, 30.0, "white noise of one NDOF heading sample")
-    drift_deg_per_sqrt_s: float = _p(0.3, "deg/sqrt(s)", 0.0, 10.0, "random-walk drift of the fused heading")
-    drift_max_deg: float = _p(5.0, "deg", 0.0, 90.0, "the drift stays within ± this (magnetometer fusion)")
-    rate_hz: float = _p(20.0, "Hz", 1.0, 100.0, "heading samples per second the driver reports")
+    sigma_deg: float = tunable(1.5, "deg", 0.0, 30.0, "white noise of one NDOF heading sample")
+    drift_deg_per_sqrt_s: float = tunable(
+        0.3, "deg/sqrt(s)", 0.0, 10.0, "random-walk drift of the fused heading"
+    )
+    drift_max_deg: float = tunable(
+        5.0, "deg", 0.0, 90.0, "the drift stays within ± this (magnetometer fusion)"
+    )
+    rate_hz: float = tunable(20.0, "Hz", 1.0, 100.0, "heading samples per second the driver reports")
 
 
 class Imu:

@@ -26,41 +26,44 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from uwbnav.frames import bearing_deg, wrap180
 from uwbnav.records import Range
 from uwbnav.sim.collision import Occupancy, segment_blocked_m
-
-
-def _p(default: float, unit: str, lo: float, hi: float, doc: str) -> float:
-    return field(default=default, metadata={"unit": unit, "min": lo, "max": hi, "doc": doc})  # type: ignore[return-value]
+from uwbnav.tunables import tunable
 
 
 @dataclass(frozen=True)
 class RadioParams:
     """Every knob of the radio model; defaults calibrated on the paper's Table II (docs/simulation.md)."""
 
-    sigma_m: float = _p(0.045, "m", 0.0, 1.0, "LOS range noise; with bias_spread_m reproduces Table II")
-    bias_m: float = _p(0.06, "m", -0.5, 1.0, "mean constant range offset (antenna delay residue)")
-    bias_spread_m: float = _p(0.11, "m", 0.0, 0.5, "per-anchor spread of the constant offset")
-    nlos_bias_m: float = _p(0.25, "m", 0.0, 3.0, "mean extra range through a fully blocking obstacle")
-    nlos_full_m: float = _p(0.5, "m", 0.01, 5.0, "crossed obstacle length giving the full NLOS bias")
-    nlos_sigma_m: float = _p(0.12, "m", 0.0, 1.0, "range noise when the line of sight is blocked")
-    anchor_clearance_m: float = _p(0.3, "m", 0.0, 2.0, "wall cells this close to an anchor do not block it")
-    shell_m: float = _p(
+    sigma_m: float = tunable(0.045, "m", 0.0, 1.0, "LOS range noise; with bias_spread_m reproduces Table II")
+    bias_m: float = tunable(0.06, "m", -0.5, 1.0, "mean constant range offset (antenna delay residue)")
+    bias_spread_m: float = tunable(0.11, "m", 0.0, 0.5, "per-anchor spread of the constant offset")
+    nlos_bias_m: float = tunable(0.25, "m", 0.0, 3.0, "mean extra range through a fully blocking obstacle")
+    nlos_full_m: float = tunable(0.5, "m", 0.01, 5.0, "crossed obstacle length giving the full NLOS bias")
+    nlos_sigma_m: float = tunable(0.12, "m", 0.0, 1.0, "range noise when the line of sight is blocked")
+    anchor_clearance_m: float = tunable(
+        0.3, "m", 0.0, 2.0, "wall cells this close to an anchor do not block it"
+    )
+    shell_m: float = tunable(
         0.15, "m", 0.0, 2.0, "cells this close to the map's edge (outer walls, anchors on them) do not block"
     )
-    body_bias_m: float = _p(0.05, "m", 0.0, 1.0, "extra range when the anchor is behind the user's head")
-    dropout_p: float = _p(0.03, "", 0.0, 1.0, "probability a scheduled range never arrives")
-    outlier_p: float = _p(0.0, "", 0.0, 1.0, "probability of a gross outlier (+0.5..3 m) in line of sight")
-    nlos_outlier_p: float = _p(0.03, "", 0.0, 1.0, "same when the first path is blocked (a reflection timed)")
-    outage_rate_hz: float = _p(0.005, "1/s", 0.0, 1.0, "rate of total outages (all anchors silent)")
-    outage_s: float = _p(1.5, "s", 0.0, 30.0, "mean duration of a total outage")
-    rate_hz: float = _p(8.0, "Hz", 1.0, 100.0, "ranges per second over all anchors (one at a time)")
-    jitter_s: float = _p(0.01, "s", 0.0, 0.1, "timing jitter of each ranging exchange")
+    body_bias_m: float = tunable(0.05, "m", 0.0, 1.0, "extra range when the anchor is behind the user's head")
+    dropout_p: float = tunable(0.03, "", 0.0, 1.0, "probability a scheduled range never arrives")
+    outlier_p: float = tunable(
+        0.0, "", 0.0, 1.0, "probability of a gross outlier (+0.5..3 m) in line of sight"
+    )
+    nlos_outlier_p: float = tunable(
+        0.03, "", 0.0, 1.0, "same when the first path is blocked (a reflection timed)"
+    )
+    outage_rate_hz: float = tunable(0.005, "1/s", 0.0, 1.0, "rate of total outages (all anchors silent)")
+    outage_s: float = tunable(1.5, "s", 0.0, 30.0, "mean duration of a total outage")
+    rate_hz: float = tunable(8.0, "Hz", 1.0, 100.0, "ranges per second over all anchors (one at a time)")
+    jitter_s: float = tunable(0.01, "s", 0.0, 0.1, "timing jitter of each ranging exchange")
 
 
 @dataclass(frozen=True, slots=True)

@@ -33,17 +33,13 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from uwbnav.frames import heading_vector, wrap360
 from uwbnav.records import Say
-
-
-def _p(default: float, unit: str, lo: float, hi: float, doc: str) -> float:
-    return field(default=default, metadata={"unit": unit, "min": lo, "max": hi, "doc": doc})  # type: ignore[return-value]
-
+from uwbnav.tunables import tunable
 
 DIRECTIONAL = ("go_straight", "turn_left", "turn_right", "rotate_left", "rotate_right")
 
@@ -52,11 +48,13 @@ DIRECTIONAL = ("go_straight", "turn_left", "turn_right", "rotate_left", "rotate_
 class WalkerParams:
     """How the simulated person walks and reacts."""
 
-    speed_min_mps: float = _p(0.4, "m/s", 0.05, 3.0, "slowest walking speed (cautious first trip)")
-    speed_max_mps: float = _p(1.0, "m/s", 0.05, 3.0, "fastest walking speed indoors")
-    reaction_min_s: float = _p(0.5, "s", 0.0, 5.0, "shortest delay from hearing a command to acting on it")
-    reaction_max_s: float = _p(1.5, "s", 0.0, 5.0, "longest such delay")
-    reaction_jitter_s: float = _p(
+    speed_min_mps: float = tunable(0.4, "m/s", 0.05, 3.0, "slowest walking speed (cautious first trip)")
+    speed_max_mps: float = tunable(1.0, "m/s", 0.05, 3.0, "fastest walking speed indoors")
+    reaction_min_s: float = tunable(
+        0.5, "s", 0.0, 5.0, "shortest delay from hearing a command to acting on it"
+    )
+    reaction_max_s: float = tunable(1.5, "s", 0.0, 5.0, "longest such delay")
+    reaction_jitter_s: float = tunable(
         0.15,
         "s",
         0.0,
@@ -64,16 +62,16 @@ class WalkerParams:
         "per-command spread around the person's own base delay (drawn per trip in "
         "reaction_min_s..reaction_max_s); >= the range width = independent delays per command",
     )
-    turn_rate_deg_s: float = _p(45.0, "deg/s", 1.0, 720.0, "turning rate while walking on")
-    rotate_rate_deg_s: float = _p(70.0, "deg/s", 1.0, 720.0, "turning rate on the spot")
-    turn_min_deg: float = _p(30.0, "deg", 0.0, 180.0, "smallest turn a person makes for 'turn left'")
-    turn_max_deg: float = _p(90.0, "deg", 0.0, 180.0, "largest turn a person makes for 'turn left'")
-    rotate_min_deg: float = _p(120.0, "deg", 0.0, 360.0, "smallest rotation for 'rotate left'")
-    rotate_max_deg: float = _p(180.0, "deg", 0.0, 360.0, "largest rotation for 'rotate left'")
-    turn_walk_factor: float = _p(0.5, "", 0.0, 1.0, "speed factor while turning and walking")
-    wobble_deg: float = _p(4.0, "deg", 0.0, 45.0, "rms heading wobble of a walker without sight")
-    wobble_tau_s: float = _p(2.0, "s", 0.1, 60.0, "time constant of the wobble")
-    patience_s: float = _p(4.0, "s", 0.0, 60.0, "after rotating, walk on after this long without a word")
+    turn_rate_deg_s: float = tunable(45.0, "deg/s", 1.0, 720.0, "turning rate while walking on")
+    rotate_rate_deg_s: float = tunable(70.0, "deg/s", 1.0, 720.0, "turning rate on the spot")
+    turn_min_deg: float = tunable(30.0, "deg", 0.0, 180.0, "smallest turn a person makes for 'turn left'")
+    turn_max_deg: float = tunable(90.0, "deg", 0.0, 180.0, "largest turn a person makes for 'turn left'")
+    rotate_min_deg: float = tunable(120.0, "deg", 0.0, 360.0, "smallest rotation for 'rotate left'")
+    rotate_max_deg: float = tunable(180.0, "deg", 0.0, 360.0, "largest rotation for 'rotate left'")
+    turn_walk_factor: float = tunable(0.5, "", 0.0, 1.0, "speed factor while turning and walking")
+    wobble_deg: float = tunable(4.0, "deg", 0.0, 45.0, "rms heading wobble of a walker without sight")
+    wobble_tau_s: float = tunable(2.0, "s", 0.1, 60.0, "time constant of the wobble")
+    patience_s: float = tunable(4.0, "s", 0.0, 60.0, "after rotating, walk on after this long without a word")
 
 
 @dataclass(frozen=True, slots=True)
