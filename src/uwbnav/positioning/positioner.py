@@ -237,8 +237,12 @@ class Positioner:
             planar=sol.planar,
             note="; ".join(notes),
         )
+        return self._remember(fix)
+
+    def _remember(self, fix: Fix) -> Fix:
+        """Keep the fix as the previous one (and as the last valid one when it is)."""
         self._prev_fix = fix
-        if valid:
+        if fix.valid:
             self._last_valid = fix
         return fix
 
@@ -446,7 +450,4 @@ class Positioner:
             planar=self.planar,
             note="; ".join(notes),
         )
-        self._prev_fix = fix
-        if valid:
-            self._last_valid = fix
-        return fix
+        return self._remember(fix)
