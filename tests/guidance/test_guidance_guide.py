@@ -54,8 +54,10 @@ class Walk:
 
 
 def test_route_start_orientation_first_then_destination():
-    g, out = start(heading=90.0)  # facing east, route goes north: turn left
-    assert says(out) == ["turn_left", "navigating_to"]
+    # facing east, route goes north: a standing user is turned on the spot ("rotate", ended by
+    # a timed "stop"), never sent off at a guessed angle
+    g, out = start(heading=90.0)
+    assert says(out) == ["rotate_left", "navigating_to"]
     assert out[0].priority == Priority.TURN
     assert out[1].text == "Going to Door, 8 metres."
     assert g.state == "navigating"
@@ -84,10 +86,11 @@ def test_walking_straight_is_quiet_except_reassurance():
 
 
 def test_standing_turn_command_repeats_at_the_interval_only():
-    g, _out = start(heading=90.0)  # turn_left, and the user never reacts
+    g, _out = start(heading=90.0)  # rotate_left, and the user never reacts
     w = Walk(g).run(16.0, (0.0, 0.0), 90.0)
-    times = [t for t, c in w.log if c == "turn_left"]
+    times = [t for t, c in w.log if c == "rotate_left"]
     assert times == pytest.approx([5.0, 10.0, 15.0], abs=0.06)
+    assert "stop" not in [c for _, c in w.log]  # a turn never begun is not stopped
 
 
 def test_category_change_needs_dwell():
@@ -97,10 +100,11 @@ def test_category_change_needs_dwell():
     w.run(0.1, (0.0, 0.0), 60.0)  # a glance right: shorter than dwell_s
     w.run(1.0, (0.0, 0.0), 0.0)
     assert w.log == []
-    w.run(1.0, (0.0, 0.0), 60.0)  # looking right for good: target is to the left
-    assert [c for _, c in w.log] == ["turn_left"]
+    w.run(1.0, (0.0, 0.0), 60.0)  # turned right for good: target is to the left
+    assert [c for _, c in w.log] == ["rotate_left"]
     # held for dwell_s, plus the moment the head-turn rate takes to settle below turning_rate_dps
-    assert P.dwell_s - 0.06 <= w.log[0][0] - 2.3 <= P.dwell_s + 0.3
+    # (the 60° jump in one sample reads as a fast turn for ~0.6 s through the rate smoothing)
+    assert P.dwell_s - 0.06 <= w.log[0][0] - 2.3 <= P.dwell_s + 0.7
 
 
 def test_heading_jitter_on_threshold_does_not_chatter():
@@ -112,10 +116,12 @@ def test_heading_jitter_on_threshold_does_not_chatter():
 
 
 def test_a_nudge_not_carried_out_is_repeated_at_the_interval_only():
-    g, out = start(heading=25.0)  # target 25° to the left: "slight left", and the user stands
-    assert says(out)[0] == "slight_left"
+    # target 25° to the left of a standing user: a short turn on the spot, whose "stop" is due
+    # before the turn can be seen; the user does nothing, so it is repeated at the interval only
+    g, out = start(heading=25.0)
+    assert says(out)[0] == "rotate_left"
     w = Walk(g).run(12.0, (0.0, 0.0), 25.0)
-    times = [t for t, c in w.log if c == "slight_left"]
+    times = [t for t, c in w.log if c == "rotate_left"]
     assert times == pytest.approx([5.0, 10.0], abs=0.06)
 
 
@@ -153,11 +159,12 @@ def test_walking_turn_gets_the_early_go_straight_cue():
 
 
 def test_user_who_stops_short_hears_a_direction_again_soon():
-    g, _ = start(heading=90.0)  # turn_left
+    g, _ = start(heading=90.0)  # rotate_left
     w = Walk(g)
     w.run(1.0, (0.0, 0.0), lambda t: 90.0 - 45.0 * t)  # turns 45° left, stops at 45°
     w.run(3.0, (0.0, 0.0), 45.0)
-    t_rep = [t for t, c in w.log if c in ("turn_left", "slight_left")]
+    assert "stop" in [c for _, c in w.log]  # the turn is ended and measured
+    t_rep = [t for t, c in w.log if c == "rotate_left"]
     assert t_rep and t_rep[0] < P.repeat_interval_s  # not the full 5 s
 
 
@@ -188,7 +195,7 @@ def test_silent_positioner_is_position_lost_and_resume_needs_confirmation():
     w.run(0.2, (0.0, 0.0), 90.0)
     assert w.log == []
     w.run(0.1, (0.0, 0.0), 90.0)
-    assert [c for _, c in w.log] == ["position_back", "turn_left"]
+    assert [c for _, c in w.log] == ["position_back", "rotate_left"]
     assert g.state == "navigating"
 
 
@@ -245,7 +252,7 @@ def test_sharp_corner_callout_then_stop_then_a_route_from_where_the_user_stands(
     w.run(1.0, (0.0, 4.0), 0.0)
     reqs = [o for o in w.out if isinstance(o, ReplanRequest)]
     assert [r.reason for r in reqs] == ["stopped"] and (reqs[0].x_m, reqs[0].y_m) == (0.0, 4.0)
-    assert [c for t, c in w.log if t >= reqs[0].t and c != "goal_distance"] == ["turn_right"]
+    assert [c for t, c in w.log if t >= reqs[0].t and c != "goal_distance"] == ["rotate_right"]
     # the new route continues the trip silently: the turn already said stands
     new = Route(t=w.t, goal="desk", waypoints=((0.0, 4.0), (3.0, 4.0)), length_m=3.0, reason="stopped")
     assert says(g.set_route(new, "Door", w.t)) == []
@@ -275,7 +282,9 @@ def test_off_route_asks_for_a_replan_once_and_is_quiet_until_a_new_route():
     # the new route from where the user is: guidance continues at once, no "going to" again
     new = Route(t=w.t, goal="door", waypoints=((1.5, 1.0), (0.0, 8.0)), length_m=7.2, reason="off_route")
     out = g.set_route(new, "Door", w.t)
-    assert says(out) == ["slight_left"]  # the new route's direction, at once: 12° to the left
+    # the new route's direction, at once: 12° to the left of a standing user with room ahead is
+    # near enough to set off; the correction comes while walking
+    assert says(out) == ["go_straight"]
     assert g.state == "navigating"
 
 
@@ -293,11 +302,11 @@ def test_where_am_i_and_repeat_last():
     (s,) = g.where_am_i(0.5)
     assert s.command == "where_am_i" and s.text == "Door: 8 metres to go, at 9 o'clock."
     (r,) = g.repeat_last(0.6)
-    assert r.command == "turn_left" and r.t == 0.6
+    assert r.command == "rotate_left" and r.t == 0.6
     g.clear()
     assert g.state == "idle"
     (r2,) = g.repeat_last(1.0)
-    assert r2.command == "turn_left"  # not navigating: the last thing said, verbatim
+    assert r2.command == "rotate_left"  # not navigating: the last thing said, verbatim
     assert [x.command for x in g.where_am_i(1.0)] == ["no_destination"]
     fresh = Guide(P, CAT)
     assert [x.command for x in fresh.repeat_last(0.0)] == ["nothing_to_repeat"]
@@ -309,7 +318,7 @@ def test_snapshot_is_json_able():
     g, _ = start(heading=30.0)
     snap = g.snapshot()
     json.dumps(snap)
-    assert snap["state"] == "navigating" and snap["command"] == "slight_left"
+    assert snap["state"] == "navigating" and snap["command"] == "rotate_left"
     assert snap["deviation_deg"] == pytest.approx(-30.0)
 
 

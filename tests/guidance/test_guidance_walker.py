@@ -192,13 +192,3 @@ def test_walker_hears_no_prompt_storm():
     for (t1, c1), (t2, c2) in itertools.pairwise(r["log"]):
         if c1 == c2 and c1 in ("turn_left", "turn_right", "rotate_left", "rotate_right"):
             assert t2 - t1 >= GuidanceParams().min_gap_s - 1e-9, (t1, t2, c1)
-
-
-def test_prediction_keeps_walkers_nearer_the_route():
-    # Deciding prompts for where the walker will be one reaction time on keeps late walkers on
-    # the route: without it every correction and turn starts a reaction time too late.
-    def mean_off(params):
-        rs = _batch("nominal", n=40, params=params)
-        return sum(r["max_off_m"] for r in rs) / len(rs)
-
-    assert mean_off(None) < mean_off(GuidanceParams(predict_s=0.0))

@@ -45,6 +45,7 @@ from uwbnav.guidance.deviation import (
 from uwbnav.guidance.params import GuidanceParams
 from uwbnav.guidance.reaction import ReactionEstimator
 from uwbnav.guidance.route_geometry import RouteGeometry
+from uwbnav.guidance.spot_turn import SpotTurn
 from uwbnav.records import Fix, Priority, Route, Say
 
 Out = Say | ReplanRequest
@@ -89,6 +90,15 @@ _RAY_STEP_M = 0.05  # look-ahead sampling along a ray (half a map cell)
 _NOMINAL_SPEED_MPS = 0.7  # a standing user sets off at about this speed
 _CORNER_STOP_AGAIN_M = 1.0  # a corner stop needs this much walking since the last stop
 _WALKING_MPS = 0.3  # faster than this: walking (the slowest walkers do 0.4 m/s)  # the walking speed is measured over this much fix history
+_NOT_TURNED_DEG = 5.0  # a turn on the spot that moved the heading less than this was not made
+_LEARN_ROTATION_DEG = 40.0  # a turn on the spot this long reaches the person's own rate
+_STOP_JITTER_S = 0.3  # a "stop" has surely taken effect this long after the user's usual delay
+_SPOT_TRIES_RELAX = 2  # every this many turns on the spot in a row, the go check relaxes a step
+_GO_LAST_BUFFER_M = 0.05  # the last step: the body plus this
+_GO_MIN_M = 0.6  # "go straight" from standing needs at least this much clear walk
+_SEE_WALK_S = 0.6  # from setting off to a speed guidance can measure (its speed baseline)
+_GO_SPREAD_DEG = 6.0
+_GO_SEARCH_STEPS = 18  # a clear way off is searched up to 18 × 5° = 90° either side of the route's  # a standing user sets off within this of the heading measured
 _LOCATE_WINDOW_M = 1.5  # progress is searched this far around the current one (plus the look-ahead)
 
 
@@ -154,6 +164,7 @@ class Guide:
         self._replan_t: float | None = None
         self._reroute_t = _NEG_INF
         self._halt_xy: tuple[float, float] | None = None  # where the last "stop" was said
+        self._spot_tries = 0  # turns on the spot since the user last set off
         self._lost_reason: str | None = None
         self._lost_said_t = _NEG_INF
         self._last_prompt_t = _NEG_INF
@@ -307,6 +318,10 @@ class Guide:
         says = [o for o in out if isinstance(o, Say)]
         if says:
             return says
+        if self._state == "navigating" and self._announced is not None:
+            res: list[Out] = []
+            self._say(t, self._announced, res)  # mid-manoeuvre: the instruction being carried out
+            return [o for o in res if isinstance(o, Say)]
         if self.last_said is not None:
             s = self.last_said
             return [Say(t=t, command=s.command, text=s.text, priority=s.priority)]
@@ -381,7 +396,8 @@ class Guide:
         self._halt_replan = False
         self._flight: str | None = None  # a turn prompt said and not yet carried out
         self._flight_t = _NEG_INF
-        self._flight_standing = False
+        self._spot: SpotTurn | None = None  # a turn on the spot waiting for its "stop"
+        self._halt_spot: SpotTurn | None = None  # the turn on the spot the pending "stop" ends
         self._turned_since_prompt = False
         self._still_since: float | None = None
 
@@ -550,6 +566,8 @@ class Guide:
         scaled by the cosine of the heading off the goal's direction (none walking past or away).
         """
         p = self._p
+        if self._standing_believed or self._halt_t is not None:
+            return p.arrival_radius_m  # told to stand: they are not walking on toward the goal
         toward = 1.0
         if self._geom is not None and self._pos is not None and self._heading is not None:
             gx, gy = self._geom.goal
@@ -617,12 +635,16 @@ class Guide:
 
     def _halt(self, t: float, out: list[Out], *, replan: bool) -> None:
         """Say "stop" and wait for the user to stand; ``replan``: then ask for a route from there."""
+        ends_spot_turn = self._spot is not None
         self._reset_steering()
         self._halt_t, self._halt_replan = t, replan
         self._halt_xy = self._pos
         self._last_direction_t = t
         self._standing_believed = True
-        self.reaction.prompted(t, 0, self._heading, turning=False)
+        if not ends_spot_turn:
+            # the user carries out the turn on the spot before this "stop": its onset still
+            # measures their delay
+            self.reaction.prompted(t, 0, self._heading, turning=False)
         self._say(t, "stop", out)
 
     def _sharp_corner_ahead(self) -> bool:
@@ -749,16 +771,27 @@ class Guide:
         assert self._pos is not None and self._heading is not None
         if self._k == g.last_index and g.distance_to(self._pos, self._k) <= p.arrival_radius_m:
             return  # the bearing to a point this close is noise: wait for arrival to confirm
+        if self._spot is not None:
+            self._spot_step(t, out)
+            return
         if self._halt_t is not None:
             # "stop" was said: once the user stands still (or had time to), give the way on
             settled = (
-                self._walk_speed_mps() < _STANDING_MPS
+                t - self._halt_t >= self._delay_s() + _STOP_JITTER_S
+                and self._walk_speed_mps() < _STANDING_MPS
                 and self._still_since is not None
                 and t - self._still_since >= p.settle_s
             )
             if not settled and t - self._halt_t < p.prompt_effect_s:
                 return
             replan, self._halt_t = self._halt_replan, None
+            sp, self._halt_spot = self._halt_spot, None
+            if sp is not None and sp.turned_deg(self._heading) < _NOT_TURNED_DEG:
+                # "stop" came before the turn could be seen and no turn came: not heard; the
+                # same prompt again at the repeat interval, not a rotate/stop chatter
+                self._announced = ROTATE_RIGHT if sp.sign > 0 else ROTATE_LEFT
+                self._last_direction_t = sp.t_said
+                return
             self._announced = None
             force = True
             if replan and self._pos is not None:
@@ -768,6 +801,9 @@ class Guide:
         touch = self._touch_in_s(max(p.avoid_ahead_s, p.stop_ahead_s))
         if not force and (touch <= p.stop_ahead_s or self._sharp_corner_ahead()):
             self._halt(t, out, replan=True)
+            return
+        if self._is_standing(t):
+            self._standing_prompt(t, out, force)
             return
         urgent = touch <= p.avoid_ahead_s
         ppos, s_pred = self._predicted()
@@ -793,13 +829,7 @@ class Guide:
             if cmd == GO_STRAIGHT:
                 # the stop cue for a turn is never held back: latency here means overshoot. A
                 # nudge ends by itself, so there is nothing to stop after "slight".
-                if self._announced in (SLIGHT_LEFT, SLIGHT_RIGHT):
-                    pass
-                elif self._flight_standing:
-                    # turning on the spot: "stop" ends it without setting off at a guessed angle;
-                    # standing, the user is then sent off exactly along the heading measured
-                    self._halt(t, out, replan=False)
-                else:
+                if self._announced not in (SLIGHT_LEFT, SLIGHT_RIGHT):
                     self._announce(t, cmd, out)
             elif flight is not None:
                 # one prompt at a time: people carry prompts out in the order heard, so a second
@@ -829,14 +859,124 @@ class Guide:
             if due and not toward and since_prompt >= p.min_gap_s:
                 self._announce(t, cmd, out)
 
+    def _is_standing(self, t: float) -> bool:
+        """The user stands: told so last ("stop", "rotate", a new trip), or measured still.
+
+        Measured only once the last direction prompt had time to take effect: right after "go
+        straight" a standing user is still standing for a reaction delay.
+        """
+        if self._standing_believed:
+            return True
+        return (
+            self._walk_speed_mps() < _STANDING_MPS and t - self._last_direction_t >= self._p.prompt_effect_s
+        )
+
+    def _standing_prompt(self, t: float, out: list[Out], force: bool) -> None:
+        """Send a standing user off along a clear heading, or turn them on the spot toward one.
+
+        A standing user is never given "slight"/"turn": they would turn by a guessed amount and
+        walk off at once. "Go straight" goes only when the heading is near the route's and the
+        walk along it stays clear until the next prompt could land; otherwise "rotate" with a
+        timed "stop" (:mod:`uwbnav.guidance.spot_turn`) turns them where they stand.
+        """
+        p = self._p
+        assert self._pos is not None and self._heading is not None
+        pos = self._pos
+        # after a few turns on the spot that found no clear way, settle for less buffer, down to
+        # the body itself (the planner's own margin): standing for ever is no guidance either
+        need = self._go_need_m()
+        relax = min(self._spot_tries // _SPOT_TRIES_RELAX, 2)
+        if relax:
+            need = min(need, p.body_radius_m + (p.safety_buffer_m / 2.0 if relax == 1 else _GO_LAST_BUFFER_M))
+        desired = self._go_bearing(self._safe_bearing(pos, self._desired_bearing(pos, self._s)), need)
+        dev = deviation_deg(desired, self._heading)
+        self._dev = dev
+        # on a clear bearing's fan already (a turn on the spot lands within ~±10°, the fan may be
+        # narrower): its own ray is then one of those checked
+        on_fan = abs(dev) <= _GO_SPREAD_DEG and self._go_clear(self._heading, need, spread_deg=0.0)
+        go = on_fan or (abs(dev) <= p.standing_go_deg and self._go_clear(self._heading, need))
+        sign = 1 if dev > 0 else -1
+        cmd = GO_STRAIGHT if go else (ROTATE_RIGHT if sign > 0 else ROTATE_LEFT)
+        if cmd != self._cmd or abs(self._rate_dps) > p.turning_rate_dps:
+            # while the heading moves the user may be turning by themselves: nothing has settled
+            self._cmd, self._cmd_since = cmd, t
+        interval = p.reassure_interval_s if cmd == GO_STRAIGHT else p.repeat_interval_s
+        due = (
+            force
+            or self._announced is None
+            or (cmd != self._announced and t - self._cmd_since >= p.dwell_s)
+            or t - self._last_direction_t >= interval
+        )
+        if not due:
+            return
+        if go:
+            self._spot_tries = 0
+            self._announce(t, GO_STRAIGHT, out)
+            return
+        self._announce(t, cmd, out)
+        self._spot_tries += 1
+        self._spot = SpotTurn(t_said=t, sign=sign, target_deg=desired, start_deg=self._heading)
+
+    def _spot_step(self, t: float, out: list[Out]) -> None:
+        """A turn on the spot is under way: say "stop" one reaction delay before it is done."""
+        sp = self._spot
+        assert sp is not None and self._heading is not None
+        verdict = sp.step(t, self._heading, self._rate_dps, self._delay_s(), self.reaction.rotate_dps)
+        if verdict == "wait":
+            return
+        if verdict == "unheard":
+            self._spot = None  # still standing; the prompt is repeated at the repeat interval
+            return
+        if sp.seen and sp.turned_deg(self._heading) >= _LEARN_ROTATION_DEG:
+            self.reaction.on_rotation(sp.peak_dps)
+        self._halt(t, out, replan=False)
+        self._halt_spot = sp
+
+    def _go_clear(
+        self, bearing: float, need_m: float | None = None, spread_deg: float = _GO_SPREAD_DEG
+    ) -> bool:
+        """Walking straight along ``bearing`` from here stays clear until a correction can land.
+
+        That is one reaction delay plus the time to see the walk, at the user's cruising speed,
+        across the heading's own uncertainty (IMU error and the first steps' sway).
+        """
+        if self._clearance is None:
+            return True
+        assert self._pos is not None
+        x, y = self._pos
+        need = self._go_need_m() if need_m is None else need_m
+        dist = max(_GO_MIN_M, self.reaction.speed_mps * (self._delay_s() + _SEE_WALK_S))
+        spread = (0.0, -spread_deg, spread_deg) if spread_deg > 0.0 else (0.0,)
+        return all(self._ray_clear(x, y, bearing + a, dist, need) for a in spread)
+
+    def _go_need_m(self) -> float:
+        """Room the walk off must keep: body + buffer, or what the spot itself has, if less."""
+        p = self._p
+        full = p.body_radius_m + p.safety_buffer_m
+        if self._clearance is None or self._pos is None:
+            return full
+        return min(full, self._clearance(*self._pos) - 0.02)
+
+    def _go_bearing(self, desired: float, need_m: float) -> float:
+        """The bearing nearest ``desired`` a standing user can be sent off along (see ``_go_clear``).
+
+        With no clear direction within 90° of it, ``desired`` itself (the user is turned to it;
+        repeated failures relax ``need_m``).
+        """
+        if self._clearance is None:
+            return desired
+        for k in range(_GO_SEARCH_STEPS + 1):
+            for b in (desired,) if k == 0 else (desired - k * 5.0, desired + k * 5.0):
+                if self._go_clear(b, need_m):
+                    return wrap360(b)
+        return desired
+
     def _announce(self, t: float, cmd: str, out: list[Out]) -> None:
         self._announced, self._announced_t = cmd, t
         self._last_direction_t = t
         self._turned_since_prompt = False
         self._flight, self._flight_t = (None, t) if cmd == GO_STRAIGHT else (cmd, t)
-        # Standing: measured (fix noise reads 0.2–0.4 m/s while the head turns, so also what the
-        # user was last told: a new trip starts standing, "stop" and "rotate" leave them standing).
-        self._flight_standing = self._walk_speed_mps() < _STANDING_MPS or self._standing_believed
+        # "stop" and "rotate" leave the user standing; anything else sets them walking
         self._standing_believed = cmd in (ROTATE_LEFT, ROTATE_RIGHT)
         turning = abs(self._rate_dps) > self._p.turning_rate_dps
         self.reaction.prompted(t, direction_of(cmd), self._heading, turning=turning)

@@ -224,6 +224,15 @@ class GuidanceParams:
         "by sideways most of the time (the fix's 1σ estimate is ~0.18 m), without stopping the user "
         "in every aisle. Simulated: 0.1 m 85.5 %, 0.15–0.2 m 90.5 %, 0.3 m 84 % static success.",
     )
+    standing_go_deg: float = tunable(
+        20.0,
+        "deg",
+        0.0,
+        90.0,
+        "a standing user is sent off with 'go straight' when the heading is within this of the "
+        "route's and the walk ahead is clear; further off they are turned on the spot first "
+        "('rotate …', ended by a timed 'stop'), so nobody sets off at a guessed angle.",
+    )
     sharp_turn_deg: float = tunable(
         60.0,
         "deg",

@@ -9,7 +9,10 @@ delay estimate is the median of the last ``window`` such samples together with `
 copies of the prior (the population mean), so one odd sample (a head glance, a prompt the user
 missed) moves it little and the first few prompts cannot swing it far.
 
-The walking speed is a slow average of the measured speed while walking (above
+The rotation rate on the spot is the median of the peak rates of the user's last turns on the
+spot (people turn at a steady rate of their own): it times the "stop" that ends such a turn.
+
+The walking speed is a high quantile of the recent measured speeds while walking (above
 ``walking_mps``): a user slowed down by a turn or stopping is still expected to set off at it.
 """
 
@@ -20,6 +23,8 @@ from collections import deque
 from statistics import median
 
 from uwbnav.frames import wrap180
+
+_MIN_SPEED_SAMPLES = 8  # about a second of walking before the prior speed is replaced
 
 
 class ReactionEstimator:
@@ -36,8 +41,10 @@ class ReactionEstimator:
         min_s: float = 0.4,
         max_s: float = 2.5,
         prior_speed_mps: float = 0.7,
+        prior_rotate_dps: float = 60.0,
         walking_mps: float = 0.3,
-        speed_tau_s: float = 1.5,
+        speed_window: int = 150,
+        speed_quantile: float = 0.8,
     ) -> None:
         self.prior_s = prior_s
         self.window = window
@@ -47,10 +54,13 @@ class ReactionEstimator:
         self.min_s = min_s
         self.max_s = max_s
         self.walking_mps = walking_mps
-        self.speed_tau_s = speed_tau_s
+        self.speed_quantile = speed_quantile
+        self._speeds: deque[float] = deque(maxlen=max(1, speed_window))
         self.samples: deque[float] = deque(maxlen=max(1, window))
         self.speed_mps = prior_speed_mps
-        self._speed_t: float | None = None
+        self.prior_rotate_dps = prior_rotate_dps
+        self._rotations: deque[float] = deque(maxlen=max(1, window))
+        self.rotate_dps = prior_rotate_dps
         self._pending: tuple[float, int, float] | None = None  # (t said, direction, heading then)
         self.delay_s = prior_s
 
@@ -58,6 +68,8 @@ class ReactionEstimator:
         """Forget everything learnt (a new user)."""
         self.samples.clear()
         self.delay_s = self.prior_s
+        self._rotations.clear()
+        self.rotate_dps = self.prior_rotate_dps
         self._pending = None
 
     def prompted(self, t: float, direction: int, heading_deg: float | None, *, turning: bool) -> None:
@@ -89,14 +101,23 @@ class ReactionEstimator:
         self.delay_s = median([*self.samples, *([self.prior_s] * self.prior_weight)])
         return delay
 
+    def on_rotation(self, peak_dps: float) -> None:
+        """The peak rate (deg/s) of a turn on the spot the user just made."""
+        if not math.isfinite(peak_dps) or not 20.0 <= peak_dps <= 360.0:
+            return  # not a turn on the spot (or a spin no one makes): no sample
+        self._rotations.append(peak_dps)
+        self.rotate_dps = median([*self._rotations, self.prior_rotate_dps])
+
     def on_speed(self, t: float, speed_mps: float) -> None:
-        """A measured walking speed; only walking counts toward the cruising speed."""
-        if self._speed_t is None or not math.isfinite(speed_mps):
-            self._speed_t = t
+        """A measured walking speed; only walking counts toward the cruising speed.
+
+        The cruising speed is the ``speed_quantile`` of the recent walking samples: slowing in
+        turns and setting off pull a mean down, and it is the full pace that matters for how
+        far someone gets before a prompt lands.
+        """
+        if not math.isfinite(speed_mps) or speed_mps < self.walking_mps:
             return
-        dt = t - self._speed_t
-        self._speed_t = t
-        if speed_mps < self.walking_mps or dt <= 0.0:
-            return
-        a = 1.0 - math.exp(-min(dt, 1.0) / self.speed_tau_s)
-        self.speed_mps += a * (min(speed_mps, 2.0) - self.speed_mps)
+        self._speeds.append(min(speed_mps, 2.0))
+        if len(self._speeds) >= _MIN_SPEED_SAMPLES:
+            ordered = sorted(self._speeds)
+            self.speed_mps = ordered[min(len(ordered) - 1, int(self.speed_quantile * len(ordered)))]

@@ -89,8 +89,10 @@ class RoutePlanner:
         blocked = np.asarray(navmap.grid, dtype=bool)
         #: Metres from each cell centre to the nearest obstacle edge (0 inside obstacles).
         self.clearance: np.ndarray = clearance_m(blocked, navmap.resolution_m)
-        #: True where the walker's centre may not be: obstacles and their inflation (lethal).
-        self.inflated: np.ndarray = blocked | (self.clearance < p.body_radius_m - 1e-9)
+        #: True where the walker's centre may not be: obstacles and their inflation (lethal): the
+        #: body radius plus the passage margin, so no route squeezes through a gap guidance
+        #: cannot steer a person through.
+        self.inflated: np.ndarray = blocked | (self.clearance < p.body_radius_m + p.passage_margin_m - 1e-9)
         #: Free cells in the safety band: open, but only where the room leaves no other way.
         self.band: np.ndarray = safety_band(self.clearance, p) & ~self.inflated
         cost = cost_multipliers(self.clearance, p)

@@ -81,6 +81,8 @@ class TrialSpec:
         "none"  # rearranged: "before" (daemon gets the new map) | "during" (file changes mid-trip)
     )
     config_path: str | None = None
+    #: the installation was calibrated (sim/install.py): the product's install step, on by default
+    calibrated: bool = True
 
 
 @dataclass
@@ -290,7 +292,8 @@ def run_trial(spec: TrialSpec, *, timeout_s: float | None = None) -> TrialResult
     """Run one seeded trip and return what happened (deterministic for a given spec)."""
     from uwbnav.planning import RoutePlanner, load_map
 
-    rng_world, rng_radio, rng_imu, rng_walker = make_rngs(spec.seed, 4)
+    # a fifth stream for the install survey leaves the first four as they were without one
+    rng_world, rng_radio, rng_imu, rng_walker, rng_survey = make_rngs(spec.seed, 5)
     base_cfg = _sim_config(spec.map_path, spec.config_path)
     planning = base_cfg.params.get("planning")
     body_radius_m = float(getattr(planning, "body_radius_m", 0.25))
@@ -342,6 +345,8 @@ def run_trial(spec: TrialSpec, *, timeout_s: float | None = None) -> TrialResult
         walker = Walker(start[0], start[1], float(rng_walker.uniform(0, 360)), params.walker, rng_walker)
         anchors = sim_anchors(world_map.anchors)
         world = SimWorld(world_occ, anchors, walker, params, radio_rng=rng_radio, imu_rng=rng_imu)
+        if spec.calibrated:
+            nav.positioner.calibration = _install_calibration(world, nav.navmap, tag_height_m, rng_survey)
         limit = timeout_s if timeout_s is not None else TIMEOUT_BASE_S + TIMEOUT_PER_M_S * optimal_m
         change: _MapChangePlan | None = None
         if spec.map_update == "during" and moved is not None:
@@ -362,6 +367,19 @@ def run_trial(spec: TrialSpec, *, timeout_s: float | None = None) -> TrialResult
         result = _run(spec, nav, world, dest, optimal_m, limit, change)
         result.map_occ = map_occ
         return result
+
+
+def _install_calibration(world: SimWorld, navmap: Any, tag_height_m: float, rng: np.random.Generator) -> Any:
+    """The installer's survey (sim/install.py) at a point that sees every anchor."""
+    from uwbnav.sim.install import survey_calibration, survey_point
+
+    xs = [a.x_m for a in world.anchors]
+    ys = [a.y_m for a in world.anchors]
+    centre = (sum(xs) / len(xs), sum(ys) / len(ys))
+    cands = [centre, *((float(d.x_m), float(d.y_m)) for d in navmap.destinations)]
+    cands = [c for c in cands if world.occupancy.clearance_m(*c) >= 0.5] or cands
+    at = survey_point(world.radio, cands, tag_height_m)
+    return survey_calibration(world.radio, at, tag_height_m, rng)
 
 
 @dataclass
