@@ -97,8 +97,8 @@ _SPOT_TRIES_RELAX = 2  # every this many turns on the spot in a row, the go chec
 _GO_LAST_BUFFER_M = 0.05  # the last step: the body plus this
 _GO_MIN_M = 0.6  # "go straight" from standing needs at least this much clear walk
 _SEE_WALK_S = 0.6  # from setting off to a speed guidance can measure (its speed baseline)
-_GO_SPREAD_DEG = 6.0
-_GO_SEARCH_STEPS = 18  # a clear way off is searched up to 18 × 5° = 90° either side of the route's  # a standing user sets off within this of the heading measured
+_GO_SPREAD_DEG = 6.0  # a standing user sets off within this of the heading measured
+_GO_SEARCH_STEPS = 18  # a clear way off is searched up to 18 × 5° = 90° either side of the route's
 _LOCATE_WINDOW_M = 1.5  # progress is searched this far around the current one (plus the look-ahead)
 
 
@@ -633,15 +633,18 @@ class Guide:
         lead = min(toward_dps * lead_s, p.max_anticipation_deg)
         return math.copysign(max(0.0, abs(dev) - lead), dev)
 
-    def _halt(self, t: float, out: list[Out], *, replan: bool) -> None:
-        """Say "stop" and wait for the user to stand; ``replan``: then ask for a route from there."""
-        ends_spot_turn = self._spot is not None
+    def _halt(self, t: float, out: list[Out], *, replan: bool, spot: SpotTurn | None = None) -> None:
+        """Say "stop" and wait for the user to stand; ``replan``: then ask for a route from there.
+
+        ``spot``: the turn on the spot this "stop" ends (looked at again once the user stands).
+        """
         self._reset_steering()
         self._halt_t, self._halt_replan = t, replan
+        self._halt_spot = spot
         self._halt_xy = self._pos
         self._last_direction_t = t
         self._standing_believed = True
-        if not ends_spot_turn:
+        if spot is None:
             # the user carries out the turn on the spot before this "stop": its onset still
             # measures their delay
             self.reaction.prompted(t, 0, self._heading, turning=False)
@@ -789,7 +792,7 @@ class Guide:
             if sp is not None and sp.turned_deg(self._heading) < _NOT_TURNED_DEG:
                 # "stop" came before the turn could be seen and no turn came: not heard; the
                 # same prompt again at the repeat interval, not a rotate/stop chatter
-                self._announced = ROTATE_RIGHT if sp.sign > 0 else ROTATE_LEFT
+                self._announced = sp.command
                 self._last_direction_t = sp.t_said
                 return
             self._announced = None
@@ -913,9 +916,9 @@ class Guide:
             self._spot_tries = 0
             self._announce(t, GO_STRAIGHT, out)
             return
-        self._announce(t, cmd, out)
         self._spot_tries += 1
         self._spot = SpotTurn(t_said=t, sign=sign, target_deg=desired, start_deg=self._heading)
+        self._announce(t, self._spot.command, out)
 
     def _spot_step(self, t: float, out: list[Out]) -> None:
         """A turn on the spot is under way: say "stop" one reaction delay before it is done."""
@@ -929,12 +932,9 @@ class Guide:
             return
         if sp.seen and sp.turned_deg(self._heading) >= _LEARN_ROTATION_DEG:
             self.reaction.on_rotation(sp.peak_dps)
-        self._halt(t, out, replan=False)
-        self._halt_spot = sp
+        self._halt(t, out, replan=False, spot=sp)
 
-    def _go_clear(
-        self, bearing: float, need_m: float | None = None, spread_deg: float = _GO_SPREAD_DEG
-    ) -> bool:
+    def _go_clear(self, bearing: float, need_m: float, spread_deg: float = _GO_SPREAD_DEG) -> bool:
         """Walking straight along ``bearing`` from here stays clear until a correction can land.
 
         That is one reaction delay plus the time to see the walk, at the user's cruising speed,
@@ -944,10 +944,9 @@ class Guide:
             return True
         assert self._pos is not None
         x, y = self._pos
-        need = self._go_need_m() if need_m is None else need_m
         dist = max(_GO_MIN_M, self.reaction.speed_mps * (self._delay_s() + _SEE_WALK_S))
         spread = (0.0, -spread_deg, spread_deg) if spread_deg > 0.0 else (0.0,)
-        return all(self._ray_clear(x, y, bearing + a, dist, need) for a in spread)
+        return all(self._ray_clear(x, y, bearing + a, dist, need_m) for a in spread)
 
     def _go_need_m(self) -> float:
         """Room the walk off must keep: body + buffer, or what the spot itself has, if less."""

@@ -57,6 +57,7 @@ class ReactionEstimator:
         self.speed_quantile = speed_quantile
         self._speeds: deque[float] = deque(maxlen=max(1, speed_window))
         self.samples: deque[float] = deque(maxlen=max(1, window))
+        self.prior_speed_mps = prior_speed_mps
         self.speed_mps = prior_speed_mps
         self.prior_rotate_dps = prior_rotate_dps
         self._rotations: deque[float] = deque(maxlen=max(1, window))
@@ -70,6 +71,8 @@ class ReactionEstimator:
         self.delay_s = self.prior_s
         self._rotations.clear()
         self.rotate_dps = self.prior_rotate_dps
+        self._speeds.clear()
+        self.speed_mps = self.prior_speed_mps
         self._pending = None
 
     def prompted(self, t: float, direction: int, heading_deg: float | None, *, turning: bool) -> None:

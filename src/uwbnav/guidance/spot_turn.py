@@ -5,7 +5,7 @@ sets off at once: open loop, and next to furniture it walks them into it. Told "
 they turn on the spot and wait. So a standing user is always turned with "rotate …" and the turn
 is ended by "stop", said one reaction delay before the heading reaches the target:
 
-* once the turn is seen in the heading (rate toward the target above ``onset_dps``), "stop" is
+* once the turn is seen in the heading (rate toward the target above ``ONSET_DPS``), "stop" is
   due when the degrees left are what the user turns in one reaction delay, at their own rotation
   rate (learnt: a person turns on the spot at a steady rate of their own);
 * for a small turn the stop is due before the turn can be seen: the user acts on both prompts
@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from uwbnav.frames import wrap180
+from uwbnav.guidance.deviation import ROTATE_LEFT, ROTATE_RIGHT
 
 #: Turn rates at or below this are heading noise or head sway, not the turn.
 ONSET_DPS = 25.0
@@ -35,6 +36,11 @@ class SpotTurn:
     start_deg: float
     seen: bool = False
     peak_dps: float = 0.0
+
+    @property
+    def command(self) -> str:
+        """The prompt that starts this turn."""
+        return ROTATE_RIGHT if self.sign > 0 else ROTATE_LEFT
 
     def remaining_deg(self, heading_deg: float) -> float:
         """Degrees still to turn the prompted way (negative: past the target)."""

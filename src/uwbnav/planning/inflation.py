@@ -65,9 +65,7 @@ def walker_grid(
 ) -> tuple[np.ndarray, np.ndarray]:
     """``(inflated, multipliers)`` for a raw obstacle grid: what :class:`RoutePlanner` searches."""
     clear = clearance_m(blocked, resolution_m)
-    inflated = np.asarray(blocked, dtype=bool) | (
-        clear < params.body_radius_m + params.passage_margin_m - 1e-9
-    )
+    inflated = np.asarray(blocked, dtype=bool) | (clear < params.lethal_radius_m - 1e-9)
     mult = cost_multipliers(clear, params)
     mult[inflated] = 1.0
     return inflated, mult

@@ -231,10 +231,10 @@ class Layout:
     def unreachable(self, params: PlanningParams | None = None) -> list[str]:
         """Names of places the router cannot stand a walker at or reach from the others.
 
-        The router's own lethal radius: ``params.body_radius_m`` + ``params.passage_margin_m``.
+        The router's own lethal radius, ``params.lethal_radius_m``.
         """
         params = params or PlanningParams()
-        free = ~inflate(self.render(), self.resolution_m, params.body_radius_m + params.passage_margin_m)
+        free = ~inflate(self.render(), self.resolution_m, params.lethal_radius_m)
         # 4-connectivity equals 8-connectivity without corner cutting (a diagonal needs both sides free).
         labels, _ = ndimage.label(free)
         nav = NavMap(free, self.resolution_m, self.origin_xy)

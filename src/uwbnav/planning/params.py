@@ -100,5 +100,10 @@ class PlanningParams:
         "waypoints closer together than this are merged: a prompt every step would be noise.",
     )
 
+    @property
+    def lethal_radius_m(self) -> float:
+        """Closest the walker's centre may come to an obstacle on a route: body + passage margin."""
+        return self.body_radius_m + self.passage_margin_m
+
     def __post_init__(self) -> None:
         check_bounds(self, "planning")

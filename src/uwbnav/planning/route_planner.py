@@ -92,7 +92,7 @@ class RoutePlanner:
         #: True where the walker's centre may not be: obstacles and their inflation (lethal): the
         #: body radius plus the passage margin, so no route squeezes through a gap guidance
         #: cannot steer a person through.
-        self.inflated: np.ndarray = blocked | (self.clearance < p.body_radius_m + p.passage_margin_m - 1e-9)
+        self.inflated: np.ndarray = blocked | (self.clearance < p.lethal_radius_m - 1e-9)
         #: Free cells in the safety band: open, but only where the room leaves no other way.
         self.band: np.ndarray = safety_band(self.clearance, p) & ~self.inflated
         cost = cost_multipliers(self.clearance, p)
