@@ -341,7 +341,8 @@ def test_fix_with_huge_error_is_degraded():
 def test_obstacle_ahead_says_stop_then_asks_for_a_route_from_there():
     g, _ = start()
     g.set_clearance(lambda x, y: max(0.0, 3.0 - y))  # a wall across the route at y = 3
-    w = Walk(g).run(3.0, lambda t: (0.0, min(0.8 * t, 2.4)), 0.0)
+    # the user walks on at 0.8 m/s until the stop lands (at most 1.5 s after it), then stands
+    w = Walk(g).run(3.0, lambda t: (0.0, min(0.8 * t, 1.95)), 0.0)
     stops = [(t, c) for t, c in w.log if c == "stop"]
     assert len(stops) == 1
     t_stop = stops[0][0]
@@ -371,3 +372,33 @@ def test_drift_beside_the_route_with_the_way_back_blocked_asks_for_a_route_silen
     reqs = [o for o in w.out if isinstance(o, ReplanRequest)]
     assert reqs and reqs[0].reason == "drift"
     assert "off_route" not in [c for _, c in w.log]
+
+
+def test_tight_spot_gets_a_timed_hop_go_then_stop_before_the_user_moves():
+    # a round pocket: 1.2 m of clear walk in every direction, short of the 1.6 m a walk-off needs
+    # (a brisk 1 m/s for one reaction delay plus the time to see the walk), long enough for a hop
+    g = Guide(P, CAT, "en")
+    g.set_clearance(lambda x, y: max(0.0, 1.6 - (x * x + y * y) ** 0.5))
+    g.on_fix(fix(0.0, 0.0, 0.0))
+    g.on_heading(0.0, 0.0)
+    out = g.set_route(NORTH, "Door", 0.0)
+    assert says(out)[0] == "go_straight"
+    w = Walk(g).run(2.0, (0.0, 0.0), 0.0)  # the user has not set off yet
+    stops = [t for t, c in w.log if c == "stop"]
+    assert stops, w.log
+    # the stop is said before the user can even have started (both land a reaction late), at
+    # the hop's walking time: 1.2 m less the spread of two reaction delays at 1 m/s
+    assert stops[0] == pytest.approx((1.2 - 0.35) / 1.0, abs=0.1)
+    assert [c for t, c in w.log if t < stops[0]] == []
+
+
+def test_no_turn_prompt_between_go_and_the_user_setting_off():
+    # facing 15° left of the route: near enough for a standing user to be sent off. Until they
+    # set off, a "slight right" would be carried out right after the go, by a guessed amount
+    g, out = start(heading=-15.0)
+    assert says(out)[0] == "go_straight"
+    w = Walk(g).run(1.5, (0.0, 0.0), -15.0)  # reacting late: still standing
+    assert w.log == []
+    # once walking, the correction comes
+    w.run(2.0, lambda t: (-0.26 * (t - 1.5), 0.97 * (t - 1.5)), -15.0)
+    assert "slight_right" in [c for _, c in w.log]

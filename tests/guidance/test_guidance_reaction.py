@@ -118,3 +118,13 @@ def test_learning_off_keeps_predict_s() -> None:
     assert g.reaction.window == 0
     g.reaction.prompted(0.0, 1, 0.0, turning=False)
     assert g.reaction.on_heading(1.0, 30.0) is None
+
+
+def test_speed_is_learnt_only_after_a_sustained_walk():
+    r = ReactionEstimator(prior_speed_mps=0.7)
+    for i in range(10):  # one second of setting off: not yet this user's pace
+        r.on_speed(i * 0.1, 0.5)
+    assert not r.speed_learnt and r.speed_mps == 0.7
+    for i in range(10, 30):
+        r.on_speed(i * 0.1, 1.0)
+    assert r.speed_learnt and r.speed_mps == pytest.approx(1.0)

@@ -56,9 +56,9 @@ def test_planning_every_lab_destination_reachable_from_every_other(lab):
 def test_planning_wall_cost_prefers_the_middle():
     g = _room(30, 80)
     nav = NavMap(g, 0.1)
-    straight = RoutePlanner(nav, params=PlanningParams(wall_cost=0.0, safety_margin_m=0.0)).plan(
-        (0.5, 0.45), (7.5, 0.45)
-    )
+    # without wall cost the route hugs the wall at the lethal radius (0.35 m: a 0.1 m passage margin)
+    flat = PlanningParams(wall_cost=0.0, safety_margin_m=0.0, passage_margin_m=0.1)
+    straight = RoutePlanner(nav, params=flat).plan((0.5, 0.45), (7.5, 0.45))
     middle = RoutePlanner(nav).plan((0.5, 0.45), (7.5, 0.45))
     ys = [y for _, y in middle.path_xy[10:-10]]
     assert max(ys) > 0.9  # leaves the wall where there is room

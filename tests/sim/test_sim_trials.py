@@ -78,13 +78,16 @@ def test_short_static_batch_summary() -> None:
 
 @pytest.mark.slow
 def test_short_static_batch_mostly_succeeds() -> None:
-    # The target is 99 % and zero collisions; measured is ~90 % (docs/simulation.md), so a CI batch
-    # that demanded every trip would only pass on a hand-picked seed. This catches regressions:
-    # 12 trips of batch seed 0 arrive 10 times today (trips 2 and 8 collide).
+    # The target is 99 % with zero collisions and 200-trip batches meet it (docs/simulation.md):
+    # seeds 0 and 1 arrive 200 of 200. 12 trips of batch seed 0 all arrive today; one miss is
+    # allowed so that an unrelated change that reshuffles the random draws does not fail CI, a
+    # collision never is.
     s = run_batch("static", 12, seed=0, map_path=LAB, workers=2)
-    assert s.successes >= 10, [r.outcome for r in s.results]
+    assert s.successes >= 11, [r.outcome for r in s.results]
+    assert not any(r.collision for r in s.results), [r.outcome for r in s.results]
     ok = [r for r in s.results if r.success]
-    assert all(r.path_ratio <= 1.6 for r in ok)
+    assert sum(r.path_ratio for r in ok) / len(ok) <= 1.2  # the path-ratio target, on the mean
+    assert all(r.path_ratio <= 2.0 for r in ok)
 
 
 @pytest.mark.slow
@@ -155,3 +158,15 @@ def test_cli_demo_prints_instructions() -> None:
     lines = out.stdout.splitlines()
     assert lines[0].startswith("Simulated trip in")
     assert any(" s  (" in ln for ln in lines[1:])
+
+
+def test_during_trial_starting_next_to_moved_furniture_learns_of_it_as_the_trip_starts() -> None:
+    # trial 1000078 starts within the notice distance of a cell the rearrangement changed: no
+    # change made once the walker sets off could come in time, so the map file is written while
+    # they wait and the watcher's reload lands as the trip begins (SETTLE_S = 2 s)
+    from uwbnav.sim.trial import SETTLE_S
+
+    r = run_trial(TrialSpec(1000078, LAB, "rearranged", "during"))
+    assert r.map_changed_t is not None
+    assert SETTLE_S <= r.map_changed_t <= SETTLE_S + 0.5
+    assert not r.collision

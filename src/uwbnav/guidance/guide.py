@@ -46,6 +46,7 @@ from uwbnav.guidance.params import GuidanceParams
 from uwbnav.guidance.reaction import ReactionEstimator
 from uwbnav.guidance.route_geometry import RouteGeometry
 from uwbnav.guidance.spot_turn import SpotTurn
+from uwbnav.guidance.stand_point import StandPoint
 from uwbnav.records import Fix, Priority, Route, Say
 
 Out = Say | ReplanRequest
@@ -88,6 +89,7 @@ _SPEED_BASELINE_S = 0.6
 _STANDING_MPS = 0.2  # slower than this over the speed baseline: standing (fix noise reads ~0.1 m/s)
 _RAY_STEP_M = 0.05  # look-ahead sampling along a ray (half a map cell)
 _NOMINAL_SPEED_MPS = 0.7  # a standing user sets off at about this speed
+_BRISK_MPS = 1.0  # the fast end of indoor walking without sight (0.4–1.0 m/s): safe until learnt
 _CORNER_STOP_AGAIN_M = 1.0  # a corner stop needs this much walking since the last stop
 _WALKING_MPS = 0.3  # faster than this: walking (the slowest walkers do 0.4 m/s)  # the walking speed is measured over this much fix history
 _NOT_TURNED_DEG = 5.0  # a turn on the spot that moved the heading less than this was not made
@@ -96,9 +98,13 @@ _STOP_JITTER_S = 0.3  # a "stop" has surely taken effect this long after the use
 _SPOT_TRIES_RELAX = 2  # every this many turns on the spot in a row, the go check relaxes a step
 _GO_LAST_BUFFER_M = 0.05  # the last step: the body plus this
 _GO_MIN_M = 0.6  # "go straight" from standing needs at least this much clear walk
+_HOP_MIN_M = 0.3  # a timed hop walks at least this far (about a step); shorter is not worth it
+_HOP_JITTER_S = 0.15  # how much one reaction delay of a person varies from prompt to prompt
 _SEE_WALK_S = 0.6  # from setting off to a speed guidance can measure (its speed baseline)
 _GO_SPREAD_DEG = 6.0  # a standing user sets off within this of the heading measured
+_STAND_MIN_FIXES = 3  # a standing position needs this many fixes before it replaces the last fix
 _GO_SEARCH_STEPS = 18  # a clear way off is searched up to 18 × 5° = 90° either side of the route's
+_QUIET_SHARE = 0.5  # no direction prompts within this share of the arrival radius of the goal
 _LOCATE_WINDOW_M = 1.5  # progress is searched this far around the current one (plus the look-ahead)
 
 
@@ -129,6 +135,7 @@ class Guide:
         self._clearance: Callable[[float, float], float] | None = None
         self._standing_believed = True
         self._hist: deque[tuple[float, float, float]] = deque()  # (t, x, y) of the last second
+        self._stand = StandPoint()
         # the user, learnt across trips: reaction delay and cruising speed
         self.reaction = ReactionEstimator(
             prior_s=params.predict_s, window=params.reaction_samples, prior_speed_mps=_NOMINAL_SPEED_MPS
@@ -165,6 +172,9 @@ class Guide:
         self._reroute_t = _NEG_INF
         self._halt_xy: tuple[float, float] | None = None  # where the last "stop" was said
         self._spot_tries = 0  # turns on the spot since the user last set off
+        self._go_target: tuple[float, float] | None = (
+            None  # (bearing, clear walk it needs) a standing user is turned to
+        )
         self._lost_reason: str | None = None
         self._lost_said_t = _NEG_INF
         self._last_prompt_t = _NEG_INF
@@ -209,6 +219,7 @@ class Guide:
         fresh = not continuing or route.reason in ("map_change", "off_route")
         if fresh:
             self._reset_steering()
+            self._go_target = None
         if not continuing:
             self._standing_believed = True  # the trip starts with the user standing at the button
         self._arrive_run = 0
@@ -262,7 +273,14 @@ class Guide:
         self._hist.append((t, fix.x_m, fix.y_m))
         while self._hist and t - self._hist[0][0] > _SPEED_BASELINE_S:
             self._hist.popleft()
-        self.reaction.on_speed(t, self._walk_speed_mps())
+        v = self._walk_speed_mps()
+        self.reaction.on_speed(t, v)
+        if v < _WALKING_MPS:
+            # fix noise alone reads 0.1–0.2 m/s over the speed baseline; a real walk-off also
+            # moves the fix past the stand point's jump distance within a second
+            self._stand.add(t, fix.x_m, fix.y_m)
+        else:
+            self._stand.reset()
         self._valid_run += 1
         if self._state not in ("navigating", "lost"):
             return out
@@ -400,6 +418,8 @@ class Guide:
         self._halt_spot: SpotTurn | None = None  # the turn on the spot the pending "stop" ends
         self._turned_since_prompt = False
         self._still_since: float | None = None
+        self._setoff_t: float | None = None  # "go straight" said to a standing user, not yet walking
+        self._hop_stop_t: float | None = None  # a timed hop: when its "stop" is due
 
     def _pos_fresh(self, t: float) -> bool:
         return self._pos_t is not None and t - self._pos_t <= self._p.lost_confirm_s
@@ -721,6 +741,9 @@ class Guide:
         v = self._walk_speed_mps()
         if v < _WALKING_MPS:
             return math.inf  # standing or turning on the spot (fix noise reads as ~0.1–0.2 m/s)
+        # the measured speed lags the feet by its baseline (a user setting off reads half their
+        # pace for half a second): the user's own cruising pace is the one to stop in time for
+        v = max(v, self._pace_mps())
         p = self._p
         x0, y0 = self._pos
         now = self._clearance(x0, y0)
@@ -772,10 +795,18 @@ class Guide:
         if not (self._pos_fresh(t) and self._heading_fresh(t)):
             return
         assert self._pos is not None and self._heading is not None
-        if self._k == g.last_index and g.distance_to(self._pos, self._k) <= p.arrival_radius_m:
-            return  # the bearing to a point this close is noise: wait for arrival to confirm
+        if self._k == g.last_index and g.distance_to(self._pos, self._k) <= p.arrival_radius_m * _QUIET_SHARE:
+            # the bearing to a point this close is noise: wait for arrival to confirm. Only
+            # well inside the radius: at its rim one noisy fix inside would silence the cue that
+            # ends a turn, and the user turns on and walks off
+            return
         if self._spot is not None:
             self._spot_step(t, out)
+            return
+        if self._hop_stop_t is not None:
+            if t >= self._hop_stop_t:
+                self._hop_stop_t = None
+                self._halt(t, out, replan=False)
             return
         if self._halt_t is not None:
             # "stop" was said: once the user stands still (or had time to), give the way on
@@ -808,6 +839,12 @@ class Guide:
         if self._is_standing(t):
             self._standing_prompt(t, out, force)
             return
+        if self._setoff_t is not None:
+            if self._walk_speed_mps() < _WALKING_MPS and t - self._setoff_t < p.prompt_effect_s:
+                # "go straight" was said to a standing user who has not set off yet: a turn
+                # prompt now is carried out after the go, at once and by a guessed amount
+                return
+            self._setoff_t = None
         urgent = touch <= p.avoid_ahead_s
         ppos, s_pred = self._predicted()
         desired = self._safe_bearing(ppos, self._desired_bearing(ppos, s_pred))
@@ -884,20 +921,43 @@ class Guide:
         """
         p = self._p
         assert self._pos is not None and self._heading is not None
-        pos = self._pos
+        pos = self._stand_xy()
         # after a few turns on the spot that found no clear way, settle for less buffer, down to
         # the body itself (the planner's own margin): standing for ever is no guidance either
-        need = self._go_need_m()
+        need = self._go_need_m(pos)
         relax = min(self._spot_tries // _SPOT_TRIES_RELAX, 2)
         if relax:
             need = min(need, p.body_radius_m + (p.safety_buffer_m / 2.0 if relax == 1 else _GO_LAST_BUFFER_M))
-        desired = self._go_bearing(self._safe_bearing(pos, self._desired_bearing(pos, self._s)), need)
+        route_way = self._safe_bearing(pos, self._desired_bearing(pos, self._s))
+        full = self._go_dist_m()
+        hop_need = _HOP_MIN_M + self._hop_slack_m()
+        kept = self._go_target
+        if (
+            kept is not None
+            and abs(deviation_deg(kept[0], route_way)) <= _GO_SEARCH_STEPS * 5.0
+            and self._clear_run_m(pos, kept[0], need, kept[1]) >= kept[1]
+        ):
+            # the way the user is being turned to is still clear: keep it. Re-searching from
+            # each new fix flips between two clear ways either side of the route's and turns the
+            # user back and forth
+            desired, length = kept
+        else:
+            # a way clear for the whole walk-off; in a tight spot, one clear for a short hop
+            found = self._go_bearing(pos, route_way, need, full)
+            length = full
+            if found is None:
+                found, length = self._go_bearing(pos, route_way, need, hop_need), hop_need
+            desired = found if found is not None else route_way
         dev = deviation_deg(desired, self._heading)
         self._dev = dev
         # on a clear bearing's fan already (a turn on the spot lands within ~±10°, the fan may be
         # narrower): its own ray is then one of those checked
-        on_fan = abs(dev) <= _GO_SPREAD_DEG and self._go_clear(self._heading, need, spread_deg=0.0)
-        go = on_fan or (abs(dev) <= p.standing_go_deg and self._go_clear(self._heading, need))
+        run, reach = 0.0, max(full, length)
+        if abs(dev) <= _GO_SPREAD_DEG:
+            run = self._clear_run_m(pos, self._heading, need, reach, spread_deg=0.0)
+        if run < length and abs(dev) <= p.standing_go_deg:
+            run = self._clear_run_m(pos, self._heading, need, reach)
+        go = run >= length
         sign = 1 if dev > 0 else -1
         cmd = GO_STRAIGHT if go else (ROTATE_RIGHT if sign > 0 else ROTATE_LEFT)
         if cmd != self._cmd or abs(self._rate_dps) > p.turning_rate_dps:
@@ -914,11 +974,24 @@ class Guide:
             return
         if go:
             self._spot_tries = 0
+            self._go_target = None
             self._announce(t, GO_STRAIGHT, out)
+            self._setoff_t = t
+            if run < full:
+                # a hop: "stop" said the hop's walking time after "go", so both land a reaction
+                # late and the user stops short of what the walk runs into
+                self._hop_stop_t = t + (run - self._hop_slack_m()) / self._pace_mps()
             return
         self._spot_tries += 1
+        self._go_target = (desired, length)
         self._spot = SpotTurn(t_said=t, sign=sign, target_deg=desired, start_deg=self._heading)
         self._announce(t, self._spot.command, out)
+
+    def _stand_xy(self) -> tuple[float, float]:
+        """Where the user stands: the mean of the fixes since they stopped (see ``StandPoint``)."""
+        assert self._pos is not None
+        mean = self._stand.xy
+        return mean if mean is not None and self._stand.count >= _STAND_MIN_FIXES else self._pos
 
     def _spot_step(self, t: float, out: list[Out]) -> None:
         """A turn on the spot is under way: say "stop" one reaction delay before it is done."""
@@ -934,41 +1007,75 @@ class Guide:
             self.reaction.on_rotation(sp.peak_dps)
         self._halt(t, out, replan=False, spot=sp)
 
-    def _go_clear(self, bearing: float, need_m: float, spread_deg: float = _GO_SPREAD_DEG) -> bool:
-        """Walking straight along ``bearing`` from here stays clear until a correction can land.
+    def _go_dist_m(self) -> float:
+        """The walk off a standing user must have clear: until a correction can land.
 
-        That is one reaction delay plus the time to see the walk, at the user's cruising speed,
-        across the heading's own uncertainty (IMU error and the first steps' sway).
+        That is one reaction delay plus the time to see the walk, at the user's pace.
+        """
+        return max(_GO_MIN_M, self._pace_mps() * (self._delay_s() + _SEE_WALK_S))
+
+    def _hop_slack_m(self) -> float:
+        """How far a timed hop may overrun: the spread of two reaction delays, at the user's pace."""
+        return self._pace_mps() * 2.0 * _HOP_JITTER_S + _RAY_STEP_M
+
+    def _clear_run_m(
+        self,
+        pos: tuple[float, float],
+        bearing: float,
+        need_m: float,
+        max_m: float,
+        spread_deg: float = _GO_SPREAD_DEG,
+    ) -> float:
+        """How far walking straight along ``bearing`` from ``pos`` keeps ``need_m`` of room.
+
+        Checked up to ``max_m``, across the heading's own uncertainty (``spread_deg`` either side:
+        IMU error and the first steps' sway).
         """
         if self._clearance is None:
-            return True
-        assert self._pos is not None
-        x, y = self._pos
-        dist = max(_GO_MIN_M, self.reaction.speed_mps * (self._delay_s() + _SEE_WALK_S))
-        spread = (0.0, -spread_deg, spread_deg) if spread_deg > 0.0 else (0.0,)
-        return all(self._ray_clear(x, y, bearing + a, dist, need_m) for a in spread)
+            return max_m
+        x, y = pos
+        run = max_m
+        for a in (0.0, -spread_deg, spread_deg) if spread_deg > 0.0 else (0.0,):
+            ux, uy = heading_vector(bearing + a)
+            d = _RAY_STEP_M
+            while d <= run + 1e-9:
+                if self._clearance(x + ux * d, y + uy * d) < need_m:
+                    run = d - _RAY_STEP_M
+                    break
+                d += _RAY_STEP_M
+        return max(0.0, run)
 
-    def _go_need_m(self) -> float:
+    def _pace_mps(self) -> float:
+        """The speed to keep safe at: the user's learnt cruising pace, or a brisk indoor walk.
+
+        Before the first second of walking nothing is known of them; a slow prior would send
+        a fast walker off along a walk that is only clear for a slow one.
+        """
+        r = self.reaction
+        return r.speed_mps if r.speed_learnt else max(r.speed_mps, _BRISK_MPS)
+
+    def _go_need_m(self, pos: tuple[float, float]) -> float:
         """Room the walk off must keep: body + buffer, or what the spot itself has, if less."""
         p = self._p
         full = p.body_radius_m + p.safety_buffer_m
-        if self._clearance is None or self._pos is None:
+        if self._clearance is None:
             return full
-        return min(full, self._clearance(*self._pos) - 0.02)
+        return min(full, self._clearance(*pos) - 0.02)
 
-    def _go_bearing(self, desired: float, need_m: float) -> float:
-        """The bearing nearest ``desired`` a standing user can be sent off along (see ``_go_clear``).
+    def _go_bearing(
+        self, pos: tuple[float, float], desired: float, need_m: float, length_m: float
+    ) -> float | None:
+        """The bearing nearest ``desired`` with ``length_m`` of clear walk (see ``_clear_run_m``).
 
-        With no clear direction within 90° of it, ``desired`` itself (the user is turned to it;
-        repeated failures relax ``need_m``).
+        ``None`` when there is none within 90° of it.
         """
         if self._clearance is None:
             return desired
         for k in range(_GO_SEARCH_STEPS + 1):
             for b in (desired,) if k == 0 else (desired - k * 5.0, desired + k * 5.0):
-                if self._go_clear(b, need_m):
+                if self._clear_run_m(pos, b, need_m, length_m) >= length_m:
                     return wrap360(b)
-        return desired
+        return None
 
     def _announce(self, t: float, cmd: str, out: list[Out]) -> None:
         self._announced, self._announced_t = cmd, t

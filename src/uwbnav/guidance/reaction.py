@@ -24,7 +24,8 @@ from statistics import median
 
 from uwbnav.frames import wrap180
 
-_MIN_SPEED_SAMPLES = 8  # about a second of walking before the prior speed is replaced
+_MIN_SPEED_SAMPLES = 20  # two seconds of walking before the prior speed is replaced: a short
+# first walk is all setting off and stopping, and reads a fast walker as a slow one
 
 
 class ReactionEstimator:
@@ -110,6 +111,11 @@ class ReactionEstimator:
             return  # not a turn on the spot (or a spin no one makes): no sample
         self._rotations.append(peak_dps)
         self.rotate_dps = median([*self._rotations, self.prior_rotate_dps])
+
+    @property
+    def speed_learnt(self) -> bool:
+        """True once enough walking was seen for :attr:`speed_mps` to be this user's own."""
+        return len(self._speeds) >= _MIN_SPEED_SAMPLES
 
     def on_speed(self, t: float, speed_mps: float) -> None:
         """A measured walking speed; only walking counts toward the cruising speed.

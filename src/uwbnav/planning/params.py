@@ -24,15 +24,16 @@ class PlanningParams:
         "far from every obstacle, so shoulders do not brush furniture.",
     )
     passage_margin_m: float = tunable(
-        0.1,
+        0.15,
         "m",
         0.0,
         1.0,
         "routes keep the walker's centre at least body_radius_m + this from obstacles (no gap "
-        "narrower than 2 × 0.35 = 0.7 m is used): a voice-guided walker holds a line to ~±0.1 m "
-        "at best and the fix adds as much, so a gap with 5 cm to spare is a collision in waiting "
-        "(ADA asks 0.81 m at doors, 0.91 m along routes). Simulated rearranged room: 0 → 0.1 m "
-        "took success from 94.5 % to 95.5 %.",
+        "narrower than 2 × 0.4 = 0.8 m, a doorway, is used): a voice-guided walker holds a line to "
+        "~±0.1 m at best and the fix adds as much, so a gap with 5–10 cm to spare is a collision "
+        "or a stand-and-turn loop in waiting (ADA asks 0.81 m at doors, 0.91 m along routes). "
+        "Simulated rearranged room: 0 → 0.1 m took success from 94.5 % to 95.5 %; 0.1 → 0.15 m "
+        "from 96 % to 97.5–98 % (0.2 m is the same on the 0.1 m grid).",
     )
     safety_margin_m: float = tunable(
         0.3,

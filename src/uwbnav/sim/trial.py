@@ -394,8 +394,15 @@ class _MapChangePlan:
 
     def due(self, walked_m: float, xy: tuple[float, float]) -> bool:
         """Write the new map now: the walked share is reached, or a changed cell is getting close."""
-        if walked_m >= self.at_walked_m:
-            return True
+        return walked_m >= self.at_walked_m or self.near(xy)
+
+    def near(self, xy: tuple[float, float]) -> bool:
+        """A changed cell is within the notice distance of ``xy``.
+
+        Before the trip starts this is checked at the start point: a walker who starts that
+        close cannot learn of a change made once they walk in time, so it is written while
+        they wait at the start and the watcher's reload lands as the trip begins.
+        """
         pts = self.changed_xy
         if pts is None or not len(pts):
             return False
@@ -468,18 +475,22 @@ def _run(
         if world.collision is not None:
             outcome = "collision"
             break
+        if change is not None and map_changed_t is None:
+            if change.written_t is None and (
+                change.near(walker.xy)
+                if started_t is None
+                else change.due(walker.walked_m - walked_at_start, walker.xy)
+            ):
+                change.write()
+                change.written_t = t
+            if t >= change.next_poll_t:
+                # The daemon's map watcher: poll every interval, reload on a settled change.
+                change.next_poll_t = t + change.watcher.interval_s
+                got = change.watcher.poll()
+                if got is not None and got.accepted:
+                    map_changed_t = t
+                    handle(nav.reload_map(t, got.navmap))
         if started_t is not None:
-            if change is not None and map_changed_t is None:
-                if change.written_t is None and change.due(walker.walked_m - walked_at_start, walker.xy):
-                    change.write()
-                    change.written_t = t
-                if t >= change.next_poll_t:
-                    # The daemon's map watcher: poll every interval, reload on a settled change.
-                    change.next_poll_t = t + change.watcher.interval_s
-                    got = change.watcher.poll()
-                    if got is not None and got.accepted:
-                        map_changed_t = t
-                        handle(nav.reload_map(t, got.navmap))
             if walker.done:
                 arrival_error = world.true_distance_to(dest.x_m, dest.y_m)
                 outcome = "arrived" if arrival_error <= arrival_radius_m + ARRIVAL_SLACK_M else "arrived_far"
