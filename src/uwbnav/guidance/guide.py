@@ -688,17 +688,6 @@ class Guide:
             return False  # just set off from a stop: this corner is the one turned at
         return g.distance_to(pos, self._k) <= v * self._delay_s() + p.corner_stop_m
 
-    def _ray_clear(self, x: float, y: float, bearing: float, dist_m: float, need_m: float) -> bool:
-        """True if every point of the ray from (x, y) along ``bearing`` for ``dist_m`` has room."""
-        assert self._clearance is not None
-        ux, uy = heading_vector(bearing)
-        d = _RAY_STEP_M
-        while d <= dist_m + 1e-9:
-            if self._clearance(x + ux * d, y + uy * d) < need_m:
-                return False
-            d += _RAY_STEP_M
-        return True
-
     def _safe_bearing(self, pos: tuple[float, float], desired: float) -> float:
         """The heading nearest ``desired`` that stays clear even if carried out ``cone_deg`` off.
 
@@ -716,7 +705,7 @@ class Guide:
         cone = p.cone_deg
 
         def safe(b: float) -> bool:
-            return all(self._ray_clear(x, y, b + a, dist, need) for a in (0.0, -cone, cone))
+            return self._clear_run_m((x, y), b, need, dist, spread_deg=cone) >= dist
 
         if safe(desired):
             return desired
@@ -748,15 +737,9 @@ class Guide:
         x0, y0 = self._pos
         now = self._clearance(x0, y0)
         thr = min(p.body_radius_m + p.safety_buffer_m, now - 0.05)
-        ux, uy = heading_vector(self._heading)
         dist = v * horizon_s
-        step = 0.05
-        d = step
-        while d <= dist + 1e-9:
-            if self._clearance(x0 + ux * d, y0 + uy * d) < thr:
-                return d / v
-            d += step
-        return math.inf
+        run = self._clear_run_m((x0, y0), self._heading, thr, dist, spread_deg=0.0)
+        return math.inf if run >= dist else (run + _RAY_STEP_M) / v
 
     def _chord_clear(self, a: tuple[float, float], b: tuple[float, float]) -> bool:
         """True if the body can walk straight from ``a`` to ``b`` keeping ``safety_buffer_m``."""
