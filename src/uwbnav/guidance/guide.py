@@ -172,9 +172,8 @@ class Guide:
         self._reroute_t = _NEG_INF
         self._halt_xy: tuple[float, float] | None = None  # where the last "stop" was said
         self._spot_tries = 0  # turns on the spot since the user last set off
-        self._go_target: tuple[float, float] | None = (
-            None  # (bearing, clear walk it needs) a standing user is turned to
-        )
+        # the way a standing user is being turned to: (bearing, clear walk it was chosen for)
+        self._go_target: tuple[float, float] | None = None
         self._lost_reason: str | None = None
         self._lost_said_t = _NEG_INF
         self._last_prompt_t = _NEG_INF
