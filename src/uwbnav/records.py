@@ -161,15 +161,21 @@ class Say:
     command: str
     text: str
     priority: Priority = Priority.INFO
+    #: played as this earcon instead of the words (the chime that ends a turn); ``text`` says
+    #: what it means, for logs and the console
+    tone: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        d: dict[str, Any] = {
             "t": self.t,
             "type": "say",
             "command": self.command,
             "text": self.text,
             "priority": int(self.priority),
         }
+        if self.tone is not None:
+            d["tone"] = self.tone
+        return d
 
 
 @dataclass(frozen=True, slots=True)
@@ -283,6 +289,7 @@ def record_from_dict(d: dict[str, Any]) -> Record | None:
             command=str(d.get("command", "")),
             text=str(d.get("text", "")),
             priority=Priority(int(d.get("priority", Priority.INFO))),
+            tone=str(d["tone"]) if isinstance(d.get("tone"), str) else None,
         )
     if kind == "status":
         return Status(

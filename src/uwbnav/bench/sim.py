@@ -1,6 +1,8 @@
 """``uwbnav bench sim``: a short simulated batch per scenario, and the Table II reproduction.
 
-Figures: success rate, collisions, path ratio and mean trip time per scenario, wall time per
+Figures per map (lab, clinic), scenario and person preset: success rate, collisions, timeouts,
+path ratio, prompts per metre walked, "Stop."s per trip, trip time over the person's own
+walking time of the optimal path, mean trip time; wall time per
 trial (the target: a 200-trial batch in under 5 minutes on a 2-core machine), and the Table II
 averages beside the paper's.
 """
@@ -14,6 +16,7 @@ def run(quick: bool = False) -> dict[str, Any]:
     """Run the benchmark; ``quick`` shrinks the batches for a smoke run."""
     from uwbnav.planning import load_map
     from uwbnav.sim.batch import default_workers, run_batch
+    from uwbnav.sim.person import PERSON_NAMES
     from uwbnav.sim.radio import sim_anchors
     from uwbnav.sim.table2 import PAPER_AVERAGE_CM, average, reproduce_table2
     from uwbnav.sim.trial import bundled_map, room_occupancy
@@ -21,17 +24,24 @@ def run(quick: bool = False) -> dict[str, Any]:
     map_path = str(bundled_map("lab"))
     trials = 4 if quick else 20
     out: dict[str, Any] = {"trials_per_scenario": trials, "workers": default_workers()}
-    for scenario in ("static", "rearranged"):
-        s = run_batch(scenario, trials, seed=0, map_path=map_path)
-        d = s.to_dict()
-        out[scenario] = {
-            "success_rate": d["success_rate"],
-            "collisions": d["collisions"],
-            "path_ratio": d["path_ratio"],
-            "mean_time_s": d["mean_time_s"],
-            "wall_s_per_trial": round(s.wall_s / max(1, s.trials), 3),
-            "projected_200_trials_s": round(200 * s.wall_s / max(1, s.trials), 1),
-        }
+    # every bundled map and every person preset, speech taking its time (the figures of issue 12)
+    cells = [(m, sc) for m in ("lab", "clinic") for sc in ("static", "rearranged")]
+    for m, scenario in cells:
+        for who in PERSON_NAMES:
+            s = run_batch(scenario, trials, seed=0, map_path=str(bundled_map(m)), person=who)
+            d = s.to_dict()
+            out[f"{m}/{scenario}/{who}"] = {
+                "success_rate": d["success_rate"],
+                "collisions": d["collisions"],
+                "timeouts": d["outcomes"].get("timeout", 0),
+                "path_ratio": d["path_ratio"],
+                "prompts_per_m": d["prompts_per_m"],
+                "stops_per_trip": d["stops_per_trip"],
+                "time_ratio": d["time_ratio"],
+                "mean_time_s": d["mean_time_s"],
+                "wall_s_per_trial": round(s.wall_s / max(1, s.trials), 3),
+                "projected_200_trials_s": round(200 * s.wall_s / max(1, s.trials), 1),
+            }
     navmap = load_map(map_path)
     rows = reproduce_table2(sim_anchors(navmap.anchors), room_occupancy(navmap, map_path), seed=0)
     m, x, r = average(rows)

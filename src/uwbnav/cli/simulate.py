@@ -39,6 +39,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--table2", action="store_true", help="print the Table II reproduction (eq. 7 at P1..P5) and exit"
     )
+    p.add_argument(
+        "--person",
+        default="default",
+        metavar="NAME",
+        help="who walks: a person preset (default, stress; docs/simulation.md 'People')",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=run)
 
@@ -66,6 +72,9 @@ def run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be at least 1, got {args.workers}")
     from uwbnav.sim.batch import ProgressBar, run_batch
+    from uwbnav.sim.person import person
+
+    person(args.person)  # an unknown name is a usage error before anything runs
 
     bar = ProgressBar(args.trials, sys.stderr)
     if args.no_progress or args.trials < 5:
@@ -78,6 +87,7 @@ def run(args: argparse.Namespace) -> int:
         config_path=args.config,
         workers=args.workers,
         progress=lambda r: bar.update(r.success),
+        person=args.person,
     )
     d = summary.to_dict()
     if args.plot:
@@ -91,6 +101,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"  collisions    {d['collisions']}")
     print(f"  mean time     {d['mean_time_s']:.1f} s")
     print(f"  path ratio    {d['path_ratio']:.3f} (walked / optimal, successful trips)")
+    print(f"  person        {d['person']}")
+    print(f"  prompts / m   {d['prompts_per_m']:.2f} (median, successful trips)")
+    print(f"  stops / trip  {d['stops_per_trip']:.2f}   time / own walk {d['time_ratio']:.2f} (median)")
     if d["scenario"] == "rearranged":
         print(
             f"  map before    {_pct(d['success_rate_before'])}   map during  {_pct(d['success_rate_during'])}"

@@ -37,6 +37,27 @@ ANCHOR_MISSING_S = 3.0
 HEADING_STALE_S = 2.0
 
 
+def _mirrored(method: Any) -> Any:
+    """A public entry point: the Says it returns go into the speech mirror (once, at the top)."""
+
+    def wrapper(self: Navigator, *args: Any, **kwargs: Any) -> list[Record]:
+        self._depth += 1
+        try:
+            out = method(self, *args, **kwargs)
+        finally:
+            self._depth -= 1
+        if self._depth == 0 and self.speech is not None:
+            self.speech.advance(self._t)
+            for r in out:
+                if isinstance(r, Say):
+                    self.speech.push(r)
+        return out
+
+    wrapper.__doc__ = method.__doc__
+    wrapper.__name__ = method.__name__
+    return wrapper
+
+
 @dataclass(frozen=True, slots=True)
 class _PendingStart:
     destination: str
@@ -78,6 +99,7 @@ class Navigator:
         lang: str = "en",
         heading_offset_deg: float = 0.0,
         tick_s: float = TICK_S,
+        speech: Any = None,
     ) -> None:
         self.navmap = navmap
         self.positioner = positioner
@@ -105,6 +127,13 @@ class Navigator:
         self._imu_lost = False
         self._imu_calib: tuple[int, int, int, int] | None = None
         self.counters: dict[str, int] = {}
+        # What the speaker is doing, on the records' clock (a SpeechChannel): every Say that
+        # leaves the navigator goes into it, so guidance knows when each prompt will be heard.
+        self.speech = speech
+        self._depth = 0
+        set_speech = getattr(guide, "set_speech", None)
+        if speech is not None and callable(set_speech):
+            set_speech(speech)
         # Guidance looks ahead along the user's heading on the planner's clearance of the current
         # map (a bound method: it follows map reloads by itself).
         set_clearance = getattr(guide, "set_clearance", None)
@@ -135,6 +164,7 @@ class Navigator:
             out.extend(self._on_instant(ti))
         return out
 
+    @_mirrored
     def tick(self, t: float) -> list[Record]:
         """Let time pass up to ``t`` without a record (the daemon calls this at ~10 Hz)."""
         out = self._advance(t, inclusive=True)
@@ -143,6 +173,7 @@ class Navigator:
 
     # ------------------------------------------------------------------ records
 
+    @_mirrored
     def feed(self, rec: Record) -> list[Record]:
         """Process one record; returns the records it produced (fixes, routes, says, statuses).
 
@@ -287,6 +318,7 @@ class Navigator:
             return None
         return f
 
+    @_mirrored
     def navigate_to(self, t: float, destination_name: str) -> list[Record]:
         """Start guidance to a named destination (what the start button does)."""
         out = self._advance(t, inclusive=False)
@@ -364,6 +396,7 @@ class Navigator:
         out.extend(self._handle_guide(self.guide.set_route(route, self._label(dest), t), t))
         return out
 
+    @_mirrored
     def cancel(self, t: float) -> list[Record]:
         """Stop guidance (what the cancel button does)."""
         self._pending = None
@@ -375,6 +408,7 @@ class Navigator:
             return [Status(t, "navigation", "cancelled", self.destination.name if self.destination else "")]
         return []
 
+    @_mirrored
     def reload_map(self, t: float, navmap: Any) -> list[Record]:
         """The map file changed on disk: hand the planner the changed cells and replan if needed."""
         out = self._advance(t, inclusive=False)

@@ -102,7 +102,25 @@ def build_navigator(cfg: Config, *, navmap: Any = None, catalog: Any = None) -> 
         lang=lang,
         heading_offset_deg=cfg.imu.heading_offset_deg,
         tick_s=1.0 / cfg.daemon.tick_hz,
+        speech=build_speech_channel(cfg),
     )
+
+
+def build_speech_channel(cfg: Config) -> Any:
+    """What the configured speaker does, on a clock of its own.
+
+    The navigator keeps one as its mirror of the speaker (guidance knows when a prompt is
+    heard); the simulator gives another to the simulated person as their ears. Same voice, rate,
+    language and chime as the speaker (docs/devices.md "Speech timing").
+    """
+    from uwbnav.drivers.speech.channel import SpeechChannel
+    from uwbnav.drivers.speech.durations import PhraseDurations, default_cache_dir
+
+    s = cfg.speech
+    lang = cfg.daemon.lang
+    cache = cfg.cache_dir if s.backend == "aplay" else default_cache_dir()
+    durations = PhraseDurations(lang, voice=s.voice or lang, rate_wpm=s.rate_wpm, cache_dir=cache)
+    return SpeechChannel(durations.duration_s, lang, pre_tone=s.chime)
 
 
 # ---------------------------------------------------------------------------- sources

@@ -28,7 +28,12 @@ SEED_STRIDE = 1_000_003
 
 
 def trial_specs(
-    scenario: str, trials: int, seed: int, map_path: str, config_path: str | None = None
+    scenario: str,
+    trials: int,
+    seed: int,
+    map_path: str,
+    config_path: str | None = None,
+    person: str = "default",
 ) -> list[TrialSpec]:
     """The specs of a batch, in order."""
     if scenario not in SCENARIOS:
@@ -38,7 +43,9 @@ def trial_specs(
     specs = []
     for i in range(trials):
         update = "none" if scenario == "static" else ("before" if i % 2 == 0 else "during")
-        specs.append(TrialSpec(seed * SEED_STRIDE + i, map_path, scenario, update, config_path))
+        specs.append(
+            TrialSpec(seed * SEED_STRIDE + i, map_path, scenario, update, config_path, person=person)
+        )
     return specs
 
 
@@ -50,6 +57,8 @@ class BatchSummary:
     seed: int
     results: list[TrialResult]
     wall_s: float = 0.0
+    person: str = "default"
+    map_name: str = ""
 
     @property
     def trials(self) -> int:
@@ -85,6 +94,15 @@ class BatchSummary:
                 _mean([r.arrival_error_m for r in ok if r.arrival_error_m is not None]), 3
             ),
             "mean_says_per_trip": round(_mean([len(r.says) for r in res]), 2),
+            # issue-12 figures, over successful trips: how chatty and how slow guidance is
+            "person": self.person,
+            "map": self.map_name,
+            "prompts_per_m": round(
+                _median([r.prompts_per_m for r in ok if math.isfinite(r.prompts_per_m)]), 3
+            ),
+            "stops_per_trip": round(_mean([float(r.stops) for r in ok]), 2),
+            "time_ratio": round(_median([r.time_ratio for r in ok if math.isfinite(r.time_ratio)]), 3),
+            "heard_share": round(sum(r.heard for r in res) / max(1, sum(len(r.says) for r in res)), 3),
             "outcomes": outcomes,
             "failed_seeds": [r.seed for r in res if not r.success],
             "wall_s": round(self.wall_s, 2),
@@ -98,6 +116,14 @@ class BatchSummary:
 
 def _mean(xs: Sequence[float]) -> float:
     return float(sum(xs) / len(xs)) if xs else math.nan
+
+
+def _median(xs: Sequence[float]) -> float:
+    if not xs:
+        return math.nan
+    v = sorted(xs)
+    n = len(v)
+    return float(v[n // 2] if n % 2 else (v[n // 2 - 1] + v[n // 2]) / 2.0)
 
 
 def default_workers() -> int:
@@ -142,6 +168,7 @@ def run_batch(
     config_path: str | None = None,
     workers: int | None = None,
     progress: Callable[[TrialResult], None] | None = None,
+    person: str = "default",
 ) -> BatchSummary:
     """Run a batch of trips; ``progress`` is called once per finished trial (in trial order)."""
     import time
@@ -149,7 +176,7 @@ def run_batch(
     from uwbnav.sim.trial import bundled_map
 
     mp = str(map_path) if map_path else str(bundled_map("lab"))
-    specs = trial_specs(scenario, trials, seed, mp, config_path)
+    specs = trial_specs(scenario, trials, seed, mp, config_path, person)
     n = workers if workers is not None else default_workers()
     t0 = time.monotonic()
     results: list[TrialResult] = []
@@ -165,7 +192,9 @@ def run_batch(
                 results.append(r)
                 if progress:
                     progress(r)
-    return BatchSummary(scenario, seed, results, time.monotonic() - t0)
+    from pathlib import Path
+
+    return BatchSummary(scenario, seed, results, time.monotonic() - t0, person, Path(mp).stem)
 
 
 def _run_light(spec: TrialSpec) -> TrialResult:

@@ -60,6 +60,7 @@ class SimSession:
         params: WorldParams | None = None,
         lang: str = "en",
         wall: Callable[[], float] = time.monotonic,
+        speech: Any = None,
     ) -> None:
         self.navmap = navmap
         self.params = params or WorldParams()
@@ -75,7 +76,10 @@ class SimSession:
         start = self._free_point(occ)
         walker = Walker(start[0], start[1], float(rng_walker.uniform(0, 360)), self.params.walker, rng_walker)
         anchors = sim_anchors(navmap.anchors)
-        self.world = SimWorld(occ, anchors, walker, self.params, radio_rng=rng_radio, imu_rng=rng_imu, t0=t0)
+        self.world = SimWorld(
+            occ, anchors, walker, self.params, radio_rng=rng_radio, imu_rng=rng_imu, t0=t0, speech=speech
+        )
+        self.world.listeners.append(self._on_heard)
         self.queues: dict[str, asyncio.Queue[Record]] = {}
         self.trips_done = 0
         self.collisions = 0
@@ -99,8 +103,12 @@ class SimSession:
                 from uwbnav.planning import load_map
 
                 navmap = load_map(cfg.map.path)
+            from uwbnav.daemon.wiring import build_speech_channel
+            from uwbnav.sim.person import person
+
             planning = cfg.params.get("planning") if hasattr(cfg, "params") else None
             params = WorldParams(
+                walker=person(str(cfg.sim.person)),
                 tag_height_m=float(cfg.uwb.tag_height_m) or 1.7,
                 body_radius_m=float(getattr(planning, "body_radius_m", 0.25)),
                 heading_offset_deg=float(cfg.imu.heading_offset_deg),
@@ -116,6 +124,7 @@ class SimSession:
                     params=params,
                     lang=str(cfg.daemon.lang),
                     wall=wall,
+                    speech=build_speech_channel(cfg),
                 ),
             )
         return _SESSIONS[key][1]
@@ -132,10 +141,15 @@ class SimSession:
     # ------------------------------------------------------------------ speech in
 
     def hear(self, say: Say) -> None:
-        """The daemon said something: the simulated person hears it (at the session's time)."""
-        t = self.clock.now
-        heard = Say(t, say.command, say.text, say.priority)
-        self.world.hear(heard)
+        """The daemon said something (now, on the session's clock): it goes to the speaker.
+
+        The person hears it when the phrase has been said (:meth:`_on_heard`).
+        """
+        self.world.hear(Say(self.clock.now, say.command, say.text, say.priority, say.tone))
+
+    def _on_heard(self, say: Say) -> None:
+        """The person heard a phrase to its end: the selection part of a trip reacts to it."""
+        t = say.t
         if self._trip_state == "selecting" and say.command == "destination" and self._target is not None:
             from uwbnav.guidance.selector import spoken_name
 

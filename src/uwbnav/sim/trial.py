@@ -34,6 +34,7 @@ import numpy as np
 
 from uwbnav.records import Fix, Route, Say, Status
 from uwbnav.sim.collision import Occupancy
+from uwbnav.sim.person import person
 from uwbnav.sim.radio import sim_anchors
 from uwbnav.sim.walker import Walker
 from uwbnav.sim.world import SimWorld, WorldParams, make_rngs
@@ -83,6 +84,8 @@ class TrialSpec:
     config_path: str | None = None
     #: the installation was calibrated (sim/install.py): the product's install step, on by default
     calibrated: bool = True
+    #: who walks: a preset of :mod:`uwbnav.sim.person`
+    person: str = "default"
 
 
 @dataclass
@@ -114,6 +117,30 @@ class TrialResult:
     world: Occupancy | None = None  # the true room
     map_occ: Occupancy | None = None  # what the daemon's map said at the start
     anchors: list[tuple[str, float, float]] = field(default_factory=list)
+    person: str = "default"
+    speed_mps: float = 0.0  # the walker's own cruising speed
+    heard: int = 0  # phrases the person heard to the end (the rest were cut or not taken in)
+
+    @property
+    def prompts(self) -> int:
+        """Everything said during the trip (what the wearer sat through)."""
+        return len(self.says)
+
+    @property
+    def stops(self) -> int:
+        """How often the trip said a plain "Stop." (danger)."""
+        return sum(1 for s in self.says if s.command == "stop")
+
+    @property
+    def prompts_per_m(self) -> float:
+        """Prompts per metre walked."""
+        return self.prompts / self.walked_m if self.walked_m > 0.1 else math.nan
+
+    @property
+    def time_ratio(self) -> float:
+        """Trip time over the person's own walking time of the optimal path."""
+        own = self.optimal_m / self.speed_mps if self.speed_mps > 0 else math.nan
+        return self.time_s / own if own and own > 0 else math.nan
 
     def summary(self) -> dict[str, Any]:
         """JSON-able figures of the trip (no tracks)."""
@@ -133,6 +160,11 @@ class TrialResult:
             "path_ratio": round(self.path_ratio, 3),
             "arrival_error_m": None if self.arrival_error_m is None else round(self.arrival_error_m, 3),
             "says": len(self.says),
+            "person": self.person,
+            "stops": self.stops,
+            "heard": self.heard,
+            "prompts_per_m": None if math.isnan(self.prompts_per_m) else round(self.prompts_per_m, 3),
+            "time_ratio": None if math.isnan(self.time_ratio) else round(self.time_ratio, 3),
             "map_changed_t": self.map_changed_t,
         }
 
@@ -290,6 +322,7 @@ def path_length_to_circle(path_xy: Any, goal_xy: tuple[float, float], radius_m: 
 
 def run_trial(spec: TrialSpec, *, timeout_s: float | None = None) -> TrialResult:
     """Run one seeded trip and return what happened (deterministic for a given spec)."""
+    from uwbnav.daemon.wiring import build_speech_channel
     from uwbnav.planning import RoutePlanner, load_map
 
     # a fifth stream for the install survey leaves the first four as they were without one
@@ -340,11 +373,22 @@ def run_trial(spec: TrialSpec, *, timeout_s: float | None = None) -> TrialResult
             rng_world, world_occ, map_occ, nav.navmap, optimal, body_radius_m
         )
         params = WorldParams(
-            tag_height_m=tag_height_m, body_radius_m=body_radius_m, heading_offset_deg=heading_offset_deg
+            walker=person(spec.person),
+            tag_height_m=tag_height_m,
+            body_radius_m=body_radius_m,
+            heading_offset_deg=heading_offset_deg,
         )
         walker = Walker(start[0], start[1], float(rng_walker.uniform(0, 360)), params.walker, rng_walker)
         anchors = sim_anchors(world_map.anchors)
-        world = SimWorld(world_occ, anchors, walker, params, radio_rng=rng_radio, imu_rng=rng_imu)
+        world = SimWorld(
+            world_occ,
+            anchors,
+            walker,
+            params,
+            radio_rng=rng_radio,
+            imu_rng=rng_imu,
+            speech=build_speech_channel(cfg),
+        )
         if spec.calibrated:
             nav.positioner.calibration = _install_calibration(world, nav.navmap, tag_height_m, rng_survey)
         limit = timeout_s if timeout_s is not None else TIMEOUT_BASE_S + TIMEOUT_PER_M_S * optimal_m
@@ -526,6 +570,9 @@ def _run(
         map_changed_t=map_changed_t,
         collision_xy=(col.x_m, col.y_m) if col else None,
         counters=dict(world.radio.counters),
+        person=spec.person,
+        speed_mps=walker.speed_mps,
+        heard=sum(1 for h in world.heard if h.t >= (started_t if started_t is not None else 0.0)),
         world=world.occupancy,
         anchors=[(a.id, a.x_m, a.y_m) for a in world.anchors],
     )

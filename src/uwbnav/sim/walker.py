@@ -72,6 +72,30 @@ class WalkerParams:
     wobble_deg: float = tunable(4.0, "deg", 0.0, 45.0, "rms heading wobble of a walker without sight")
     wobble_tau_s: float = tunable(2.0, "s", 0.1, 60.0, "time constant of the wobble")
     patience_s: float = tunable(4.0, "s", 0.0, 60.0, "after rotating, walk on after this long without a word")
+    slight_min_deg: float = tunable(10.0, "deg", 0.0, 90.0, "smallest turn a person makes for 'slight left'")
+    slight_max_deg: float = tunable(30.0, "deg", 0.0, 90.0, "largest turn a person makes for 'slight left'")
+    veer_max_dps: float = tunable(
+        0.0,
+        "deg/s",
+        0.0,
+        20.0,
+        "a personal constant drift of the walking direction, drawn per person in ±this (veering "
+        "without sight: a consistent bias in step direction, Kallie et al. 2007); 0 = none",
+    )
+    stop_reaction_factor: float = tunable(
+        1.0,
+        "",
+        0.1,
+        1.0,
+        "a simple 'stop' (or the chime that ends a turn) is reacted to this much faster than a "
+        "left/right choice (simple vs. choice reaction time)",
+    )
+    stop_min_s: float = tunable(0.0, "s", 0.0, 3.0, "shortest time a walking person takes to come to a halt")
+    stop_max_s: float = tunable(0.0, "s", 0.0, 3.0, "longest such time (drawn per person)")
+    miss_p: float = tunable(0.0, "", 0.0, 0.5, "share of heard prompts the person does not take in at all")
+    mirror_p: float = tunable(
+        0.0, "", 0.0, 0.5, "share of left/right prompts the person carries out the wrong way round"
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,6 +140,17 @@ class Walker:
         self.acted: list[Heard] = []
         self.walked_m = 0.0
         self._last_act_t = -math.inf
+        # Traits beyond the default person draw from the stream only when switched on, so the
+        # default person's trips stay what they were.
+        self.veer_dps = (
+            float(rng.uniform(-params.veer_max_dps, params.veer_max_dps)) if params.veer_max_dps > 0 else 0.0
+        )
+        s_lo, s_hi = sorted((params.stop_min_s, params.stop_max_s))
+        self.stop_s = float(rng.uniform(s_lo, s_hi)) if s_hi > 0 else 0.0
+        self._stop_left_s = 0.0
+        self._after_stop = "stopped"
+        self.missed: list[Say] = []
+        self.mirrored = 0
 
     # ------------------------------------------------------------------ state
 
@@ -132,7 +167,7 @@ class Walker:
     @property
     def moving(self) -> bool:
         """True while the feet move."""
-        return self.mode in ("walking", "turning")
+        return self.mode in ("walking", "turning", "stopping")
 
     @property
     def done(self) -> bool:
@@ -142,16 +177,27 @@ class Walker:
     # ------------------------------------------------------------------ hearing
 
     def hear(self, say: Say) -> None:
-        """A spoken instruction reached the user's ears at ``say.t``."""
+        """A spoken instruction reached the user's ears at ``say.t`` (the end of the phrase)."""
         p = self.params
+        if p.miss_p > 0 and self.rng.random() < p.miss_p:
+            self.missed.append(say)  # not taken in: a noisy corridor, a word lost to a cough
+            return
         r_lo, r_hi = p.reaction_min_s, max(p.reaction_min_s, p.reaction_max_s)
         j = p.reaction_jitter_s
         lo, hi = max(r_lo, self.reaction_base_s - j), min(r_hi, self.reaction_base_s + j)
         delay = float(self.rng.uniform(lo, hi)) if hi > lo else lo
+        cmd = say.command
+        if _is_stop(cmd) or getattr(say, "tone", None):
+            delay *= p.stop_reaction_factor  # a simple reaction, no left/right choice to make
+        if p.mirror_p > 0 and cmd.endswith(("_left", "_right")) and self.rng.random() < p.mirror_p:
+            cmd = (
+                cmd[: -len("_left")] + "_right" if cmd.endswith("_left") else cmd[: -len("_right")] + "_left"
+            )
+            self.mirrored += 1
         # One thing at a time: a command heard right after another is acted on after it.
         t_act = max(say.t + delay, self._last_act_t)
         self._last_act_t = t_act
-        self.queue.append(Heard(say.t, t_act, say.command))
+        self.queue.append(Heard(say.t, t_act, cmd))
 
     def _act(self, h: Heard) -> None:
         p = self.params
@@ -162,8 +208,8 @@ class Walker:
         if cmd == "arrived":
             self.mode = "done"
             return
-        if cmd == "stop" or "lost" in cmd or "stop" in cmd:
-            self.mode = "stopped"
+        if _is_stop(cmd):
+            self._halt("stopped")
             return
         if cmd == "go_straight":
             self.mode = "walking"
@@ -175,7 +221,7 @@ class Walker:
             sign = 1 if cmd.endswith("right") else -1
             if cmd.startswith(("slight_", "bear_")):
                 # "Slight left": a small correction, NavCog's 22.5–60° band read by a person.
-                amount = float(self.rng.uniform(10.0, 30.0))
+                amount = float(self.rng.uniform(p.slight_min_deg, max(p.slight_min_deg, p.slight_max_deg)))
             else:
                 amount = float(self.rng.uniform(p.turn_min_deg, p.turn_max_deg))
             if self.mode in ("turning", "rotating") and self.turn_sign == sign:
@@ -185,7 +231,7 @@ class Walker:
             self.turn_sign = sign
             # Someone standing turns where they stand, then sets off; someone walking turns as
             # they go.
-            if self.mode in ("standing", "stopped", "waiting", "rotating"):
+            if self.mode in ("standing", "stopped", "waiting", "rotating", "stopping"):
                 self.mode = "rotating"
                 self._walk_after_rotate = True
             else:
@@ -199,8 +245,8 @@ class Walker:
             else:
                 self.turn_left_deg = amount
             self.turn_sign = sign
-            self.mode = "rotating"
             self._walk_after_rotate = False
+            self._halt("rotating")
             return
         # Anything else is information, not a motion command.
 
@@ -211,6 +257,12 @@ class Walker:
         while self.queue and self.queue[0].t_act <= t:
             self._act(self.queue.popleft())
         p = self.params
+        if self.mode == "stopping":
+            self._stop_left_s -= dt
+            if self._stop_left_s <= 0.0:
+                self.mode = self._after_stop
+                if self.mode == "waiting":
+                    self.wait_until = t + p.patience_s
         if self.mode in ("turning", "rotating"):
             rate = p.turn_rate_deg_s if self.mode == "turning" else p.rotate_rate_deg_s
             turn = min(self.turn_left_deg, rate * dt)
@@ -231,8 +283,28 @@ class Walker:
             self.wobble = a * self.wobble + p.wobble_deg * math.sqrt(1.0 - a * a) * float(
                 self.rng.standard_normal()
             )
+            if self.mode == "walking" and self.veer_dps:
+                self.intent_deg = wrap360(self.intent_deg + self.veer_dps * dt)
             v = self.speed_mps * (p.turn_walk_factor if self.mode == "turning" else 1.0)
+            if self.mode == "stopping" and self.stop_s > 0:
+                v *= max(0.0, self._stop_left_s / self.stop_s)  # slowing down to a halt
             ux, uy = heading_vector(self.bearing_deg)
             self.x_m += ux * v * dt
             self.y_m += uy * v * dt
             self.walked_m += v * dt
+
+    def _halt(self, then: str) -> None:
+        """Come to a halt (over the person's stopping time when walking), then ``then``."""
+        if self.stop_s > 0 and self.mode in ("walking", "turning"):
+            self.mode = "stopping"
+            self._stop_left_s = self.stop_s
+            self._after_stop = then
+        elif self.mode == "stopping":
+            self._after_stop = then
+        else:
+            self.mode = then
+
+
+def _is_stop(cmd: str) -> bool:
+    """ "Stop", "position lost" and the like: stand still until the next direction."""
+    return "stop" in cmd or "lost" in cmd

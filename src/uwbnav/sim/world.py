@@ -7,17 +7,19 @@ meanwhile, in time order, exactly as the drivers would deliver them to the daemo
 
 The world does not know about the daemon. Whoever runs it (a trial, the ``sim`` sources of the
 live daemon) feeds the records to the navigator and hands what the navigator says back to
-:meth:`SimWorld.hear`.
+:meth:`SimWorld.hear`, which plays it through the world's :class:`SpeechChannel` (the speaker's
+queue rules, each phrase taking its airtime): the walker hears a phrase only once it has been said.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from uwbnav.drivers.speech.channel import Played, SpeechChannel
 from uwbnav.records import Heading, Range, Record, Say
 from uwbnav.sim.collision import Occupancy, body_collides
 from uwbnav.sim.imu import Imu, ImuParams
@@ -68,6 +70,7 @@ class SimWorld:
         radio_rng: np.random.Generator,
         imu_rng: np.random.Generator,
         t0: float = 0.0,
+        speech: SpeechChannel | None = None,
     ) -> None:
         self.occupancy = occupancy
         self.anchors = list(anchors)
@@ -81,6 +84,15 @@ class SimWorld:
             (t0, walker.x_m, walker.y_m, walker.bearing_deg)
         ]
         self.heard: list[Say] = []
+        # The person's ears: what the daemon says is played by the speaker's own rules and heard
+        # when each phrase ends; nothing reaches the walker any other way.
+        if speech is None:
+            from uwbnav.drivers.speech.durations import PhraseDurations
+
+            speech = SpeechChannel(PhraseDurations("en").duration_s, "en")
+        self.speech = speech
+        #: called with each phrase the person heard (besides the walker itself)
+        self.listeners: list[Callable[[Say], None]] = []
 
     @property
     def tag_xyz(self) -> tuple[float, float, float]:
@@ -93,9 +105,17 @@ class SimWorld:
         self.radio.set_occupancy(occupancy)
 
     def hear(self, say: Say) -> None:
-        """The user heard an instruction."""
-        self.heard.append(say)
-        self.walker.hear(say)
+        """The daemon said ``say`` (at ``say.t``): it goes to the speaker; the person hears it when it ends."""
+        self._deliver(self.speech.push(say))
+
+    def _deliver(self, played: list[Played]) -> None:
+        for p in played:
+            heard = p.heard_say
+            if heard is not None:
+                self.heard.append(heard)
+                self.walker.hear(heard)
+                for listener in self.listeners:
+                    listener(heard)
 
     def colliding(self) -> bool:
         """True when the body circle touches a solid cell now."""
@@ -107,6 +127,7 @@ class SimWorld:
         while self.t < t_end - 1e-12:
             t_next = min(self.t + PHYSICS_DT_S, t_end)
             dt = t_next - self.t
+            self._deliver(self.speech.advance(t_next))
             moved = self.walker.moving or self.walker.mode in ("rotating",)
             self.walker.step(t_next, dt)
             if moved or self.walker.moving:

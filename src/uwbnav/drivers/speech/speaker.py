@@ -170,6 +170,9 @@ class Speaker(abc.ABC):
             await self._play_tone(item.tone)
             return
         assert item.say is not None
+        if item.say.tone is not None:
+            await self._play_tone(item.say.tone)  # an instruction that is a chime, not words
+            return
         if not self._speech_ok:
             await self._play_tone(PRIORITY_TONE[item.priority])
             return
