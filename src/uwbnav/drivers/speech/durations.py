@@ -31,6 +31,7 @@ import tempfile
 import threading
 from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 from uwbnav.drivers.speech.render import cache_name, wav_stats
 from uwbnav.drivers.speech.tones import GAP_S, TONES
@@ -103,7 +104,7 @@ class PhraseDurations:
 
     _lock = threading.Lock()
     #: per-process memory shared by every instance: (voice, rate, text) -> seconds
-    _memo: dict[tuple[str, int, str], float] = {}
+    _memo: ClassVar[dict[tuple[str, int, str], float]] = {}
 
     def __init__(
         self,
