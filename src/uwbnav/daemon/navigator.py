@@ -246,10 +246,10 @@ class Navigator:
         for anchor, last in self._last_range_t.items():
             if anchor not in self._missing_anchors and t - last > ANCHOR_MISSING_S:
                 self._missing_anchors.add(anchor)
+                # The caregiver's business first: a status (page and journal), not the wearer's.
+                # The position may well stay valid on the other anchors; if guidance is affected,
+                # the guide itself says "Stop. Position lost." (once, with repeats far apart).
                 out.append(Status(t, f"anchor:{anchor}", "lost", f"no range for {t - last:.1f} s"))
-                # Said once, calmly: the position may well stay valid on the other anchors, and
-                # the guide speaks "position lost" itself if it does not.
-                out.append(self._say(t, "anchor_lost", Priority.INFO, anchor=anchor))
         if self.last_heading is not None and not self._imu_lost and t - self.last_heading.t > HEADING_STALE_S:
             self._imu_lost = True
             out.append(Status(t, "imu", "lost", f"no heading for {t - self.last_heading.t:.1f} s"))

@@ -1,35 +1,38 @@
-"""Turn-by-turn voice guidance: fixes, map headings and a route in, prompts and replan requests out.
+"""Turn-by-turn voice guidance for a person with ears: fixes, headings and a route in, prompts out.
 
 Clock-free: every input carries its own time ``t`` and :meth:`Guide.tick` lets time pass, so the
-live daemon, replay and the simulator run the same logic. The rules, in order of importance:
+live daemon, replay and the simulator run the same logic. The trip is an explicit state machine
+(:mod:`uwbnav.guidance.trip_state`); each state has one handler below. The rules:
 
-1. **Right first.** No prompt is derived from an invalid or stale fix or a stale heading; when
+1. **Right first.** No direction prompt from an invalid or stale fix or a stale heading; when
    either goes missing the user hears "Stop. Position lost." (or "Direction lost") and nothing
-   else until the input is back and confirmed. "Arrived" needs several consecutive fixes inside
-   the arrival radius on the final leg.
-2. **Safe.** With the map's clearance (:meth:`Guide.set_clearance`) guidance looks ahead along the
-   user's heading: a direction is only asked for if it stays clear even when carried out ~15°
-   off; an obstacle within ``stop_ahead_s`` of walking gets "Stop.", and then a new route from
-   where the user stands. Drifting beside the route where the way back is not clear, too.
-3. **Ahead of the user.** People act on a prompt 0.5–1.5 s after hearing it, so prompts are
-   decided for where the user will be one reaction time from now, steering at a point a look-ahead
-   distance further along the route (pure pursuit); sharp corners are taken standing.
-4. **Calm.** One prompt at a time: a turn prompt is not followed by another until it was carried
-   out (people do them in the order heard, so a second one only lands late); a new category must
-   hold for ``dwell_s``; while the user turns only the stop cue "go straight" is said, early by
-   the predicted reaction-time overshoot (NavCog users over-rotate ~17°, HARDWARE.md §7).
+   else until the input is back and confirmed. "Arrived" needs several consecutive fixes.
+2. **Every prompt takes time.** Guidance asks the speaker's timing when each prompt will have
+   been heard (:mod:`uwbnav.guidance.voice`), and times everything from then: the user acts a
+   reaction delay after hearing, never after the prompt was decided.
+3. **Closed loop.** A turn is ended by a chime given when the *measured* heading, turning on
+   at the measured rate for the chime's airtime plus the user's simple reaction delay, reaches
+   the target (:mod:`uwbnav.guidance.turn_watch`); no cue is timed blind.
+4. **One prompt, one action.** A turn is said with its clock-face direction ("Turn left, to 9
+   o'clock."), once; nothing else direction-wise is said while it is carried out.
+5. **"Stop." means danger.** It is said only when the walk ahead runs into something within the
+   time the word needs to be heard and acted on (:attr:`GuidanceParams.stop_margin_s`), and
+   for position or direction loss.
+6. **Calm.** A walking user is corrected only when they would otherwise drift off the route or
+   head well away from it; re-routing is silent (the next prompt says what to do); sensor and
+   system news stays on the status page and in the journal.
 """
 
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Callable
 from typing import Any
 
 from uwbnav.frames import bearing_deg, deviation_deg, heading_vector, wrap180, wrap360
 from uwbnav.guidance.actions import ReplanRequest
 from uwbnav.guidance.catalog import Catalog
+from uwbnav.guidance.clearance_probe import ClearanceProbe
 from uwbnav.guidance.deviation import (
     COMMANDS,
     GO_STRAIGHT,
@@ -42,34 +45,29 @@ from uwbnav.guidance.deviation import (
     classify,
     direction_of,
 )
+from uwbnav.guidance.motion import WALKING_MPS, Motion
 from uwbnav.guidance.params import GuidanceParams
 from uwbnav.guidance.reaction import ReactionEstimator
 from uwbnav.guidance.route_geometry import RouteGeometry
-from uwbnav.guidance.spot_turn import SpotTurn
-from uwbnav.guidance.stand_point import StandPoint
+from uwbnav.guidance.trip_state import TripState
+from uwbnav.guidance.turn_watch import TurnWatch
+from uwbnav.guidance.voice import PRIORITIES, SpeechTiming, Voice, clock_of
 from uwbnav.records import Fix, Priority, Route, Say
 
 Out = Say | ReplanRequest
 
-# Says whose command is not listed here are INFO.
-PRIORITIES: dict[str, Priority] = {
-    "stop": Priority.SAFETY,
-    "position_lost": Priority.SAFETY,
-    "heading_lost": Priority.SAFETY,
-    "arrived": Priority.ARRIVAL,
-    **{c: Priority.TURN for c in COMMANDS},
-}
-
 GUIDE_KEYS: tuple[str, ...] = (
     *COMMANDS,
+    "turn_left_clock",
+    "turn_right_clock",
+    "rotate_left_clock",
+    "rotate_right_clock",
+    "straight_on",
+    "stop_turning",
     "stop",
     "arrived",
     "navigating_to",
     "goal_distance",
-    "turn_ahead_left",
-    "turn_ahead_right",
-    "off_route",
-    "route_changed",
     "no_route",
     "position_lost",
     "position_back",
@@ -83,29 +81,47 @@ GUIDE_KEYS: tuple[str, ...] = (
 )
 
 _NEG_INF = -math.inf
-_RATE_GAP_S = 0.5  # heading samples further apart than this do not give a turn rate
-_SLIGHT_EXPECTED_DEG = 20.0  # what a "slight" nudge turns on average (people: 10–30°)
-_SPEED_BASELINE_S = 0.6
-_STANDING_MPS = 0.2  # slower than this over the speed baseline: standing (fix noise reads ~0.1 m/s)
-_RAY_STEP_M = 0.05  # look-ahead sampling along a ray (half a map cell)
-_NOMINAL_SPEED_MPS = 0.7  # a standing user sets off at about this speed
-_BRISK_MPS = 1.0  # the fast end of indoor walking without sight (0.4–1.0 m/s): safe until learnt
-_CORNER_STOP_AGAIN_M = 1.0  # a corner stop needs this much walking since the last stop
-_WALKING_MPS = 0.3  # faster than this: walking (the slowest walkers do 0.4 m/s)  # the walking speed is measured over this much fix history
-_NOT_TURNED_DEG = 5.0  # a turn on the spot that moved the heading less than this was not made
-_LEARN_ROTATION_DEG = 40.0  # a turn on the spot this long reaches the person's own rate
-_STOP_JITTER_S = 0.3  # a "stop" has surely taken effect this long after the user's usual delay
-_SPOT_TRIES_RELAX = 2  # every this many turns on the spot in a row, the go check relaxes a step
-_GO_LAST_BUFFER_M = 0.05  # the last step: the body plus this
-_GO_MIN_M = 0.6  # "go straight" from standing needs at least this much clear walk
-_HOP_MIN_M = 0.3  # a timed hop walks at least this far (about a step); shorter is not worth it
-_HOP_JITTER_S = 0.15  # how much one reaction delay of a person varies from prompt to prompt
-_SEE_WALK_S = 0.6  # from setting off to a speed guidance can measure (its speed baseline)
-_GO_SPREAD_DEG = 6.0  # a standing user sets off within this of the heading measured
-_STAND_MIN_FIXES = 3  # a standing position needs this many fixes before it replaces the last fix
-_GO_SEARCH_STEPS = 18  # a clear way off is searched up to 18 × 5° = 90° either side of the route's
-_QUIET_SHARE = 0.5  # no direction prompts within this share of the arrival radius of the goal
-_LOCATE_WINDOW_M = 1.5  # progress is searched this far around the current one (plus the look-ahead)
+#: the earcon that says "you are there": played at once, the words follow
+ARRIVAL_TONE = "arrived"
+#: "Stop." for danger is the alert earcon: three fast high beeps, 0.3 s, where the words would
+#: take 1.1 s (at 1 m/s, 0.8 m of walking saved)
+STOP_TONE = "alert"
+#: a standing user sets off at about this pace before their own is learnt
+_NOMINAL_SPEED_MPS = 0.7
+#: the fast end of indoor walking without sight: what safety assumes until the pace is learnt
+_BRISK_MPS = 1.0
+#: what people turn for "slight": from a nudge to a third of a right angle
+_SLIGHT_READ_DEG = (5.0, 35.0)
+#: a walk off shorter than this is not worth a "go"
+_GO_MIN_M = 0.6
+#: the spread of headings a standing user sets off within, either side of the one measured:
+#: IMU error (1.5°) and the wobble and veer of the first steps
+_GO_SPREAD_DEG = 5.0
+#: a clear way is searched this far either side of the route's way
+_SEARCH_DEG = 90.0
+#: progress is searched this far around the current one (plus the look-ahead)
+_LOCATE_WINDOW_M = 1.5
+#: no direction prompts within this share of the arrival radius of the goal (bearing is noise)
+_QUIET_SHARE = 0.5
+#: every this many standing prompts without setting off, the walk-off check settles for less room
+_RELAX_EVERY = 2
+#: a user told "go" who still stands this long after they could have set off: not heard
+_SETOFF_GRACE_S = 2.0
+#: the time a halt takes to be complete: after the stop was heard, the user's delay plus this
+_HALT_SETTLE_S = 0.6
+#: a turn has stopped when the heading moves slower than this over the window below
+_STOPPED_DPS = 12.0
+_STOP_WINDOW_S = 0.2
+#: a corner's turn is measured over this much route either side of it
+_BEND_SPAN_M = 1.0
+#: an obstacle this little short of the next corner (or the goal) is the one beyond it
+_EXPECTED_SLACK_M = 0.15
+#: a corner closer than this share of the walk its turn prompt needs can no longer be turned at
+_CORNER_LATE_SHARE = 0.6
+#: a notice not said this long after it became due is dropped
+_INFO_MAX_WAIT_S = 15.0
+#: the time a walking user takes to stop, for the look-ahead (0.2–0.5 s measured in people)
+_HALT_TIME_S = 0.4
 
 
 def spoken_distance_m(d_m: float) -> float:
@@ -123,24 +139,11 @@ class Guide:
         self._p = params
         self._cat = catalog
         self._lang = lang
-        # Device state outlives trips: the last heading and fix stay known between routes.
-        self._heading: float | None = None
-        self._heading_t: float | None = None
-        self._rate_dps = 0.0
-        self._speed_mps = 0.0
-        self._pos: tuple[float, float] | None = None
-        self._pos_t: float | None = None  # last valid fix
-        self._fix_t: float | None = None  # last fix of any quality
-        self._valid_run = 0
-        self._clearance: Callable[[float, float], float] | None = None
-        self._standing_believed = True
-        self._hist: deque[tuple[float, float, float]] = deque()  # (t, x, y) of the last second
-        self._stand = StandPoint()
-        # the user, learnt across trips: reaction delay and cruising speed
-        self.reaction = ReactionEstimator(
-            prior_s=params.predict_s, window=params.reaction_samples, prior_speed_mps=_NOMINAL_SPEED_MPS
-        )
-        self.last_said: Say | None = None
+        self.voice = Voice(catalog, lang)
+        self.motion = Motion()
+        self.probe = ClearanceProbe()
+        # the user, learnt across trips: reaction delays, cruising speed
+        self.reaction = ReactionEstimator(prior_s=1.0, prior_speed_mps=_NOMINAL_SPEED_MPS)
         self.clear()
 
     # -- public API ------------------------------------------------------------------------------
@@ -150,106 +153,100 @@ class Guide:
 
     @property
     def state(self) -> str:
-        """``idle`` | ``navigating`` | ``lost`` | ``arrived``."""
-        return self._state
+        """``idle`` | ``navigating`` | ``lost`` | ``arrived`` (the trip's detail: :attr:`trip_state`)."""
+        if self._trip.navigating:
+            return "navigating"
+        return self._trip.value
+
+    @property
+    def trip_state(self) -> TripState:
+        """Where the trip is, in the state machine of :mod:`uwbnav.guidance.trip_state`."""
+        return self._trip
+
+    @property
+    def last_said(self) -> Say | None:
+        """The last thing guidance said."""
+        return self.voice.last_said
 
     def clear(self) -> None:
-        """Forget the trip (cancel); heading and position knowledge are kept."""
-        self._state = "idle"
+        """Forget the trip (cancel); the user's pose and learnt traits are kept."""
+        self._trip = TripState.IDLE
         self._geom: RouteGeometry | None = None
         self._dest = ""
         self._k = 0
         self._s = 0.0  # progress along the route (arc length, m), never backwards
-        self._xtrack = 0.0  # signed distance from the route (> 0 = right of it)
+        self._xtrack = 0.0
         self._arrive_run = 0
-        self._goal_done: set[float] = set()
-        self._turn_done: set[int] = set()
+        self._callouts: set[float] = set()
         self._prev_remaining: float | None = None
-        self._prev_turn_dist: float | None = None
-        self._pending: tuple[str, float, float] | None = None  # (key, distance, since)
+        self._pending_info: tuple[str, dict[str, Any], float] | None = None  # key, fields, since
         self._off_since: float | None = None
         self._replan_t: float | None = None
-        self._reroute_t = _NEG_INF
-        self._halt_xy: tuple[float, float] | None = None  # where the last "stop" was said
-        self._spot_tries = 0  # turns on the spot since the user last set off
-        # the way a standing user is being turned to: (bearing, clear walk it was chosen for)
-        self._go_target: tuple[float, float] | None = None
+        self._corners_done: set[int] = set()
         self._lost_reason: str | None = None
         self._lost_said_t = _NEG_INF
-        self._last_prompt_t = _NEG_INF
-        self._last_direction_t = _NEG_INF
-        self._dev: float | None = None
         self._reset_steering()
 
     def set_clearance(self, clearance: Callable[[float, float], float] | None) -> None:
-        """Give the guide the map's room: ``clearance(x, y)`` = metres to the nearest obstacle.
+        """Give the guide the map's room: ``clearance(x, y)`` = metres to the nearest obstacle."""
+        self.probe = ClearanceProbe(clearance)
 
-        With it, guidance looks ahead along the user's heading and corrects at once, or says
-        "stop", before the body would touch something (``avoid_ahead_s``, ``stop_ahead_s``).
-        ``None`` turns the check off (pure route following).
-        """
-        self._clearance = clearance
+    def set_speech(self, timing: SpeechTiming) -> None:
+        """Give the guide the speaker's timing (the navigator's mirror of the speaker)."""
+        self.voice.timing = timing
 
     def set_route(self, route: Route, destination_label: str, t: float) -> list[Out]:
         """Start (or re-route) a trip. ``destination_label`` is the spoken name in this language.
 
-        A new trip says the orientation prompt first (the direction to face), then where it goes
-        and how far. A new route to the same destination (off-route replan, map change) keeps the
-        trip going and says "the route has changed" for a map change.
+        A new trip first says how to face the way (or "go straight"), then where it goes. A new
+        route to the same destination (re-route, map change) keeps the trip going silently.
         """
         out: list[Out] = []
-        continuing = self._state in ("navigating", "lost") and destination_label == self._dest
+        continuing = self._trip.navigating or self._trip == TripState.LOST
+        continuing = continuing and destination_label == self._dest
         try:
             geom = RouteGeometry(route.waypoints) if route.reason != "unreachable" else None
         except ValueError:
             geom = None
         if geom is None:
             self.clear()
-            self._say(t, "no_route", out, destination=destination_label)
+            self.voice.say(t, "no_route", out, destination=destination_label)
             return out
-        stay_lost = continuing and self._state == "lost"
         self._geom, self._dest = geom, destination_label
         self._s, self._xtrack = 0.0, 0.0
         self._k = geom.index_after(0.0)
-        if self._pos is not None:
-            self._update_progress(self._pos)
-        # a silent re-route (drift, after a stop) keeps the standing prompt; a new trip, a map
-        # change or an announced off-route replan starts the direction prompts afresh
-        fresh = not continuing or route.reason in ("map_change", "off_route")
-        if fresh:
-            self._reset_steering()
-            self._go_target = None
-        if not continuing:
-            self._standing_believed = True  # the trip starts with the user standing at the button
+        self._corners_done = set()
         self._arrive_run = 0
-        self._goal_done, self._turn_done = set(), set()
-        self._prev_remaining = self._prev_turn_dist = None
-        self._pending = None
+        self._prev_remaining = None
         self._off_since = self._replan_t = None
-        if not stay_lost:
-            self._state = "navigating"
-            self._lost_reason = None
-        if self._state == "navigating" and self._pos is not None:
-            self._track_progress(t, out)
-        self._evaluate(t, out, force=fresh)
+        if self.motion.pos is not None:
+            self._update_progress(self.motion.pos)
         if not continuing:
-            self._say(
-                t,
+            self._callouts = set()
+            self._reset_steering()
+            self._lost_reason = None
+            self._trip = TripState.ORIENT
+            self._pending_info = (
                 "navigating_to",
-                out,
-                destination=destination_label,
-                distance=spoken_distance_m(geom.length_m),
+                {"destination": destination_label, "distance": spoken_distance_m(geom.length_m)},
+                t,
             )
-        elif route.reason == "map_change":
-            self._say(t, "route_changed", out)
+            self._evaluate(t, out)
+            self._check_health(t, out)
+            return out
+        if self._trip == TripState.WALK and not self.motion.walking:
+            self._to_orient()
+        # a new route under a turn being carried out: the turn's target is from the old one
+        if self._trip == TripState.TURN:
+            self._to_orient()
         self._check_health(t, out)
+        self._evaluate(t, out)
         return out
 
     def on_fix(self, fix: Fix) -> list[Out]:
         """A position fix. Invalid or implausible fixes never steer; they only count toward loss."""
         out: list[Out] = []
         t = fix.t
-        self._fix_t = t
         ok = (
             fix.valid
             and math.isfinite(fix.x_m)
@@ -258,36 +255,19 @@ class Guide:
             and fix.error_m <= self._p.max_fix_error_m
         )
         if not ok:
-            self._valid_run = 0
+            self.motion.on_bad_fix(t)
             self._arrive_run = 0
             self._check_health(t, out)
             return out
-        if self._pos is not None and self._pos_t is not None and 0.0 < t - self._pos_t <= 1.0:
-            dt = t - self._pos_t
-            v = math.hypot(fix.x_m - self._pos[0], fix.y_m - self._pos[1]) / dt
-            alpha = 1.0 - math.exp(-dt / 1.0)  # ~1 s smoothing: fix noise over 0.1 s is ~1 m/s
-            self._speed_mps += alpha * (min(v, 2.5) - self._speed_mps)
-        self._pos = (fix.x_m, fix.y_m)
-        self._pos_t = t
-        self._hist.append((t, fix.x_m, fix.y_m))
-        while self._hist and t - self._hist[0][0] > _SPEED_BASELINE_S:
-            self._hist.popleft()
-        v = self._walk_speed_mps()
-        self.reaction.on_speed(t, v)
-        if v < _WALKING_MPS:
-            # fix noise alone reads 0.1–0.2 m/s over the speed baseline; a real walk-off also
-            # moves the fix past the stand point's jump distance within a second
-            self._stand.add(t, fix.x_m, fix.y_m)
-        else:
-            self._stand.reset()
-        self._valid_run += 1
-        if self._state not in ("navigating", "lost"):
+        self.motion.on_fix(t, fix.x_m, fix.y_m)
+        if self.motion.walking:  # standing fix noise must not teach a pace
+            self.reaction.on_speed(t, self.motion.speed_mps)
+        if not (self._trip.navigating or self._trip == TripState.LOST):
             return out
         self._check_health(t, out)
-        if self._state == "navigating":
+        if self._trip.navigating:
             self._track_progress(t, out)
         self._evaluate(t, out)
-        self._flush_callout(t, out)
         return out
 
     def on_heading(self, t: float, bearing_deg: float) -> list[Out]:
@@ -295,200 +275,131 @@ class Guide:
         out: list[Out] = []
         if not math.isfinite(bearing_deg):
             return out  # staleness handling will speak if this goes on
-        b = wrap360(bearing_deg)
-        if self._heading is not None and self._heading_t is not None:
-            dt = t - self._heading_t
-            if 0.0 < dt <= _RATE_GAP_S:
-                inst = wrap180(b - self._heading) / dt
-                alpha = 1.0 - math.exp(-dt / self._p.rate_tau_s)
-                self._rate_dps += alpha * (inst - self._rate_dps)
-            elif dt > _RATE_GAP_S:
-                self._rate_dps = 0.0
-        self._heading, self._heading_t = b, t
-        self.reaction.on_heading(t, b)
-        if abs(self._rate_dps) > self._p.turning_rate_dps:
-            self._turned_since_prompt = True
-            self._still_since = None
-        elif self._still_since is None:
-            self._still_since = t
-        if self._state in ("navigating", "lost"):
+        self.motion.on_heading(t, bearing_deg)
+        self.reaction.on_heading(t, wrap360(bearing_deg))
+        self._watch_chime_reaction(t)
+        if self._trip.navigating or self._trip == TripState.LOST:
             self._check_health(t, out)
             self._evaluate(t, out)
-            self._flush_callout(t, out)
         return out
 
     def tick(self, t: float) -> list[Out]:
-        """Time passes: staleness (position/direction lost), standing-command repeats, retries."""
+        """Time passes: staleness (position/direction lost), repeats, re-route retries."""
         out: list[Out] = []
-        if self._state in ("navigating", "lost"):
+        if self._trip.navigating or self._trip == TripState.LOST:
             self._check_health(t, out)
-            if self._state == "navigating" and self._replan_t is not None and self._pos is not None:
+            if self._trip.navigating and self._replan_t is not None and self.motion.pos is not None:
                 self._track_progress(t, out)  # re-ask for a route if none came
             self._evaluate(t, out)
-            self._flush_callout(t, out)
         return out
 
     def repeat_last(self, t: float) -> list[Say]:
-        """Say the current instruction again (recomputed while navigating), else the last one."""
-        out: list[Out] = []
-        self._evaluate(t, out, force=True)
-        says = [o for o in out if isinstance(o, Say)]
-        if says:
-            return says
-        if self._state == "navigating" and self._announced is not None:
+        """Say the last direction again (the hold-select button), else the last thing said."""
+        s = self.voice.last_said
+        if s is None:
             res: list[Out] = []
-            self._say(t, self._announced, res)  # mid-manoeuvre: the instruction being carried out
+            self.voice.say(t, "nothing_to_repeat", res)
             return [o for o in res if isinstance(o, Say)]
-        if self.last_said is not None:
-            s = self.last_said
-            return [Say(t=t, command=s.command, text=s.text, priority=s.priority)]
-        res: list[Out] = []
-        self._say(t, "nothing_to_repeat", res)
-        return [o for o in res if isinstance(o, Say)]
+        return [Say(t=t, command=s.command, text=s.text, priority=s.priority, tone=s.tone)]
 
     def where_am_i(self, t: float) -> list[Say]:
         """Distance to go and the destination's clock direction (12 = straight ahead)."""
         out: list[Out] = []
-        if self._geom is None or self._state not in ("navigating", "lost"):
-            self._say(t, "no_destination", out)
-        elif not self._pos_fresh(t):
-            self._say(t, "position_unknown", out)
+        m = self.motion
+        if self._geom is None or not (self._trip.navigating or self._trip == TripState.LOST):
+            self.voice.say(t, "no_destination", out)
+        elif not m.pos_fresh(t, self._p.lost_confirm_s) or m.pos is None:
+            self.voice.say(t, "position_unknown", out)
         else:
-            assert self._pos is not None
-            dist = spoken_distance_m(self._geom.remaining_m(self._pos, self._k))
-            if self._heading_fresh(t):
-                assert self._heading is not None
+            dist = spoken_distance_m(self._geom.remaining_m(m.pos, self._k))
+            if m.heading_fresh(t, self._p.heading_stale_s) and m.heading is not None:
                 gx, gy = self._geom.goal
-                rel = wrap360(bearing_deg(gx - self._pos[0], gy - self._pos[1]) - self._heading)
-                clock = round(rel / 30.0) % 12 or 12
-                self._say(t, "where_am_i", out, destination=self._dest, distance=dist, clock=clock)
+                rel = deviation_deg(bearing_deg(gx - m.pos[0], gy - m.pos[1]), m.heading)
+                self.voice.say(
+                    t, "where_am_i", out, destination=self._dest, distance=dist, clock=clock_of(rel)
+                )
             else:
-                self._say(t, "where_am_i_no_heading", out, destination=self._dest, distance=dist)
+                self.voice.say(t, "where_am_i_no_heading", out, destination=self._dest, distance=dist)
         return [o for o in out if isinstance(o, Say)]
 
     def snapshot(self) -> dict[str, Any]:
         """JSON-able state for the status page and ``uwbnav check``."""
-        g = self._geom
-        remaining = g.remaining_m(self._pos, self._k) if g is not None and self._pos is not None else None
+        g, m = self._geom, self.motion
+        remaining = g.remaining_m(m.pos, self._k) if g is not None and m.pos is not None else None
+        w = self._watch
         return {
-            "state": self._state,
+            "state": self.state,
+            "trip_state": self._trip.value,
             "destination": self._dest,
             "waypoint_index": self._k,
             "waypoints": len(g.points) if g else 0,
             "route_length_m": g.length_m if g else None,
             "remaining_m": remaining,
-            "deviation_deg": self._dev,
             "progress_m": self._s,
             "cross_track_m": self._xtrack,
-            "command": self._cmd,
-            "announced": self._announced,
-            "heading_deg": self._heading,
-            "turn_rate_dps": self._rate_dps,
-            "position": list(self._pos) if self._pos else None,
+            "turn": None if w is None else {"command": w.command, "target_deg": w.target_deg},
+            "heading_deg": m.heading,
+            "turn_rate_dps": m.rate_dps,
+            "position": list(m.pos) if m.pos else None,
             "lost_reason": self._lost_reason,
             "replan_pending": self._replan_t is not None,
-            "last_said": self.last_said.to_dict() if self.last_said else None,
+            "reaction_s": round(self.reaction.delay_s, 2),
+            "pace_mps": round(self._pace_mps(), 2),
+            "last_said": self.voice.last_said.to_dict() if self.voice.last_said else None,
         }
 
     def phrases(self, destination_labels: list[str]) -> list[tuple[str, str]]:
-        """Every ``(command, text)`` this guide can say with fixed values, for pre-rendering.
-
-        Left out: route-length and where-am-I distances, which vary per trip (live synthesis).
-        """
-        dists = sorted({*self._p.callout_distances_m, self._p.turn_callout_m} - {0.0})
+        """Every ``(command, text)`` this guide can say with fixed values, for pre-rendering."""
+        dists = sorted(set(self._p.callout_distances_m))
         keys = set(GUIDE_KEYS) - {"navigating_to", "where_am_i", "where_am_i_no_heading"}
         return [
             (k, txt)
-            for k, txt in self._cat.renderings(self._lang, destination=destination_labels, distance=dists)
+            for k, txt in self._cat.renderings(
+                self._lang, destination=destination_labels, distance=dists, clock=list(range(1, 13))
+            )
             if k in keys
         ]
 
-    # -- internals -------------------------------------------------------------------------------
-    def _reset_steering(self) -> None:
-        self._cmd: str | None = None
-        self._cmd_since = _NEG_INF
-        self._announced: str | None = None
-        self._announced_t = _NEG_INF
-        self._halt_t: float | None = None  # "stop" said: wait for the user to stand
-        self._halt_replan = False
-        self._flight: str | None = None  # a turn prompt said and not yet carried out
-        self._flight_t = _NEG_INF
-        self._spot: SpotTurn | None = None  # a turn on the spot waiting for its "stop"
-        self._halt_spot: SpotTurn | None = None  # the turn on the spot the pending "stop" ends
-        self._turned_since_prompt = False
-        self._still_since: float | None = None
-        self._setoff_t: float | None = None  # "go straight" said to a standing user, not yet walking
-        self._hop_stop_t: float | None = None  # a timed hop: when its "stop" is due
-
-    def _pos_fresh(self, t: float) -> bool:
-        return self._pos_t is not None and t - self._pos_t <= self._p.lost_confirm_s
-
-    def _heading_fresh(self, t: float) -> bool:
-        return self._heading_t is not None and t - self._heading_t <= self._p.heading_stale_s
-
+    # -- health ------------------------------------------------------------------------------------
     def _loss_reason(self, t: float) -> str | None:
-        p = self._p
-        if self._fix_t is None or t - self._fix_t > p.stale_fix_s:
+        p, m = self._p, self.motion
+        if m.fix_t is None or t - m.fix_t > p.stale_fix_s:
             return "position"
-        if self._pos_t is None or t - self._pos_t > p.lost_confirm_s:
+        if m.pos_t is None or t - m.pos_t > p.lost_confirm_s:
             return "position"
-        if not self._heading_fresh(t):
+        if not m.heading_fresh(t, p.heading_stale_s):
             return "heading"
         return None
 
-    def _say(self, t: float, key: str, out: list[Out], **fields: Any) -> Say:
-        s = Say(
-            t=t,
-            command=key,
-            text=self._cat.text(key, self._lang, **fields),
-            priority=PRIORITIES.get(key, Priority.INFO),
-        )
-        out.append(s)
-        self.last_said = s
-        self._last_prompt_t = t
-        return s
-
     def _check_health(self, t: float, out: list[Out]) -> None:
-        if self._state not in ("navigating", "lost"):
+        if not (self._trip.navigating or self._trip == TripState.LOST):
             return
         reason = self._loss_reason(t)
-        if self._state == "navigating":
+        if self._trip.navigating:
             if reason is not None:
-                self._state = "lost"
+                self._trip = TripState.LOST
                 self._lost_reason = reason
                 self._lost_said_t = t
-                self._valid_run = 0
                 self._arrive_run = 0
-                self._pending = None
                 self._reset_steering()
-                self._say(t, f"{reason}_lost", out)
+                self.voice.say(t, f"{reason}_lost", out)
             return
-        # lost
         if reason is None:
-            if self._lost_reason == "heading" or self._valid_run >= self._p.resume_confirm_fixes:
+            if self._lost_reason == "heading" or self.motion.valid_run >= self._p.resume_confirm_fixes:
                 back = f"{self._lost_reason}_back"
-                self._state = "navigating"
                 self._lost_reason = None
-                self._reset_steering()  # the next evaluation speaks the direction at once
-                self._prev_remaining = self._prev_turn_dist = None
-                self._say(t, back, out)
+                self._to_orient()
+                self._prev_remaining = None
+                self.voice.say(t, back, out)
             return
-        if reason != self._lost_reason:
+        if reason != self._lost_reason or t - self._lost_said_t >= self._p.lost_repeat_s:
             self._lost_reason = reason
             self._lost_said_t = t
-            self._say(t, f"{reason}_lost", out)
-        elif t - self._lost_said_t >= self._p.lost_repeat_s:
-            self._lost_said_t = t
-            self._say(t, f"{reason}_lost", out)
+            self.voice.say(t, f"{reason}_lost", out)
 
-    def _update_progress(self, pos: tuple[float, float]) -> int:
-        """Move the progress along the route from a fix; returns the next waypoint's index.
-
-        Progress is the projection on the nearest route segment near the current progress
-        (never backwards), so a waypoint is passed once the user is nearer the next segment,
-        however wide of the corner they walk; standing within ``pass_radius_m`` of it passes it
-        too. Prompts come early by themselves: they are decided for the predicted position.
-        """
+    # -- progress, arrival, re-routing, callouts -------------------------------------------------
+    def _update_progress(self, pos: tuple[float, float]) -> None:
+        """Progress along the route from a fix (never backwards); the next waypoint's index."""
         g, p = self._geom, self._p
         assert g is not None
         s, xt = g.locate(pos, self._s, _LOCATE_WINDOW_M + p.lookahead_m)
@@ -497,593 +408,621 @@ class Guide:
         if k < g.last_index and g.distance_to(pos, k) <= p.pass_radius_m:
             s = max(s, g.cum_m[k])  # standing on the waypoint: the next leg is the one to follow
             k = g.index_after(s)
-        self._s, self._xtrack = s, xt
-        return k
+        self._s, self._xtrack, self._k = s, xt, k
 
     def _track_progress(self, t: float, out: list[Out]) -> None:
-        """Waypoint advance, arrival, off-route and callout crossings from the latest valid fix."""
-        g, pos, p = self._geom, self._pos, self._p
-        assert g is not None and pos is not None
-        k = self._update_progress(pos)
-        if k != self._k:
-            self._k = k
-            self._prev_turn_dist = None
-        # arrival: only on the final leg, so a goal behind a thin wall is never "reached" early
-        if self._k == g.last_index and g.distance_to(pos, self._k) <= self._arrival_radius_now():
-            if self._pos_t == t:
-                self._arrive_run += 1
-            if self._arrive_run >= p.arrival_confirm_fixes:
-                self._state = "arrived"
-                self._pending = None
-                self._say(t, "arrived", out, destination=self._dest)
-                return
-        elif self._pos_t == t:
-            self._arrive_run = 0
-        # off route: ask for a route from where the user actually is
+        """Arrival, silent re-routing and the goal callout from the latest valid fix."""
+        g, m, p = self._geom, self.motion, self._p
+        assert g is not None
+        pos = m.pos
+        if pos is None:
+            return
+        self._update_progress(pos)
+        if self._arrival_due(t):
+            self._trip = TripState.ARRIVED
+            self._reset_steering()
+            self._pending_info = None
+            # the arrival earcon at once (a walker stops on it, a reaction after it), then the words
+            self.voice.say(t, "arrived", out, tone=ARRIVAL_TONE, destination=self._dest)
+            self.voice.say(t, "arrived", out, priority=Priority.INFO, destination=self._dest)
+            return
         if g.distance_to_path(pos) > p.off_route_m:
             if self._off_since is None:
                 self._off_since = t
             due = self._replan_t is None or t - self._replan_t >= p.replan_retry_s
             if t - self._off_since >= p.off_route_confirm_s and due:
-                if self._replan_t is None:
-                    self._pending = None
-                    self._say(t, "off_route", out)
+                # silently: the next prompt says what to do, from the new route
                 out.append(ReplanRequest(t=t, x_m=pos[0], y_m=pos[1], reason="off_route"))
                 self._replan_t = t
         else:
             self._off_since = None
-            if self._replan_t is not None:  # walked back onto the route: carry on
-                self._replan_t = None
-                self._reset_steering()
-            elif (
-                abs(self._xtrack) > p.reroute_m
-                and t - self._reroute_t >= p.replan_retry_s / 2.0
-                and not self._chord_clear(pos, g.point_at(self._s + p.lookahead_m))
-            ):
-                # drifted beside the route where the way back to it is not clear: a new route
-                # from here round the obstacle, without a word (the user is not lost)
-                self._reroute_t = t
-                out.append(ReplanRequest(t=t, x_m=pos[0], y_m=pos[1], reason="drift"))
-        if self._replan_t is not None:
-            return
-        # callouts, each spoken once when its distance is crossed from above
+            self._replan_t = None
         remaining = g.remaining_m(pos, self._k)
         if self._prev_remaining is not None:
-            for d in p.callout_distances_m:  # far first, so the nearest crossed one wins
+            for d in p.callout_distances_m:
                 if (
-                    d > p.arrival_radius_m
-                    and d not in self._goal_done
+                    d > p.arrival_radius_m + 1.0
+                    and d not in self._callouts
                     and self._prev_remaining > d >= remaining
                 ):
-                    self._goal_done.add(d)
-                    self._pending = ("goal_distance", d, t)
+                    self._callouts.add(d)
+                    self._pending_info = ("goal_distance", {"distance": d}, t)
         self._prev_remaining = remaining
-        turn = g.turn_at(self._k)
-        if p.turn_callout_m > 0 and abs(turn) > p.straight_deg and self._k not in self._turn_done:
-            dk = g.distance_to(pos, self._k)
-            if self._prev_turn_dist is not None and self._prev_turn_dist > p.turn_callout_m >= dk:
-                self._turn_done.add(self._k)
-                key = "turn_ahead_right" if turn > 0 else "turn_ahead_left"
-                self._pending = (key, p.turn_callout_m, t)
-            self._prev_turn_dist = dk
 
-    def _flush_callout(self, t: float, out: list[Out]) -> None:
-        if self._pending is None or self._state != "navigating" or self._replan_t is not None:
+    def _arrival_due(self, t: float) -> bool:
+        """On the final leg, the user stands inside the arrival radius, or will stop inside it.
+
+        A walking user acts on "arrived" only once it is said plus a reaction delay later, so it
+        is said when the point where they would stop (walking on at their pace meanwhile) is
+        inside the radius -- and the walk there is clear.
+        """
+        g, m, p = self._geom, self.motion, self._p
+        assert g is not None and m.pos is not None
+        if self._k != g.last_index or m.pos_t != t:
+            return False
+        gx, gy = g.goal
+        near = math.hypot(gx - m.pos[0], gy - m.pos[1]) <= p.arrival_radius_m
+        if m.walking and m.heading is not None and self._trip != TripState.HALT:
+            # walking: where they will stop counts, not where they are
+            lead = (
+                self.voice.length_s("arrived", tone=ARRIVAL_TONE, destination=self._dest)
+                + self.reaction.delay_s
+            )
+            d = min(m.speed_mps, 1.5) * lead
+            ux, uy = heading_vector(m.heading)
+            stop_at = (m.pos[0] + ux * d, m.pos[1] + uy * d)
+            need = self.probe.need_m(m.pos, p.body_radius_m)
+            near = (
+                math.hypot(gx - stop_at[0], gy - stop_at[1]) <= p.arrival_radius_m
+                and self.probe.run_m(m.pos, m.heading, need, d) >= d
+            )
+        self._arrive_run = self._arrive_run + 1 if near else 0
+        return self._arrive_run >= p.arrival_confirm_fixes
+
+    # -- the state machine -------------------------------------------------------------------------
+    def _reset_steering(self) -> None:
+        self._watch: TurnWatch | None = None
+        self._quiet_until = _NEG_INF  # no direction prompt before this (one is being carried out)
+        self._go_heard_t: float | None = None  # "go" heard; the user should set off
+        self._halt_heard_t: float | None = None
+        self._orient_tries = 0
+        self._chime_heard: tuple[float, int, float] | None = None  # for learning the simple delay
+        self._dir_heard_t = _NEG_INF  # when the last direction prompt is (was) heard
+        self._chime_turn: tuple[float, float] | None = None  # (start t, start heading) of that turn
+
+    def _to_orient(self) -> None:
+        self._trip = TripState.ORIENT
+        self._watch = None
+        self._go_heard_t = None
+
+    def _evaluate(self, t: float, out: list[Out]) -> None:
+        """Decide whether a prompt is due now, in the trip's current state."""
+        if not self._trip.navigating or self._geom is None:
             return
-        key, dist, since = self._pending
-        if t - since > self._p.callout_max_delay_s:
-            self._pending = None
-        elif t - self._last_prompt_t >= self._p.min_gap_s:
-            self._pending = None
-            self._say(t, key, out, distance=dist)
+        m, p = self.motion, self._p
+        if not (m.pos_fresh(t, p.lost_confirm_s) and m.heading_fresh(t, p.heading_stale_s)):
+            return
+        assert m.pos is not None and m.heading is not None
+        g = self._geom
+        if self._k == g.last_index and g.distance_to(m.pos, self._k) <= p.arrival_radius_m * _QUIET_SHARE:
+            return  # the bearing to a point this close is noise: arrival confirms instead
+        walking_turn = self._trip == TripState.TURN and self._watch is not None and self._watch.walking
+        if (self._trip == TripState.WALK or walking_turn) and self._danger_ahead(t):
+            self._halt(t, out)
+            return
+        {
+            TripState.ORIENT: self._orient,
+            TripState.TURN: self._turn,
+            TripState.WALK: self._walk,
+            TripState.HALT: self._halting,
+        }[self._trip](t, out)
+        self._flush_info(t, out)
 
-    # -- steering ------------------------------------------------------------------------------
-    def _arrival_radius_now(self) -> float:
-        """The arrival radius, widened by ``arrival_lead_s`` of walking: people stop a reaction late.
+    # ORIENT: a standing user is sent off along a clear way, or told how to face one
+    def _orient(self, t: float, out: list[Out]) -> None:
+        m, p = self.motion, self._p
+        if t < self._quiet_until or self._replan_t is not None:
+            return
+        assert m.heading is not None
+        if m.walking and m.speed_mps > 0.4:
+            self._trip = TripState.WALK  # they set off by themselves: guide the walk
+            return
+        pos = m.stand_xy or m.pos
+        assert pos is not None
+        h = m.heading
+        need = self._go_need_m(pos)
+        walk = self._walk_off_m()
 
-        Only walking toward the goal brings them closer while they react, so the widening is
-        scaled by the cosine of the heading off the goal's direction (none walking past or away).
+        def clear(b: float) -> bool:
+            return self.probe.run_m(pos, b, need, walk, _GO_SPREAD_DEG) >= walk
+
+        route_way = self._safe_bearing(pos, self._pursuit(pos, self._s))
+        way = self.probe.bearing_with_run(
+            pos, route_way, need, walk, spread_deg=_GO_SPREAD_DEG, max_off_deg=_SEARCH_DEG
+        )
+        if way is None:
+            way = route_way
+        dev = deviation_deg(way, h)
+        sign = 1 if dev > 0 else -1
+        # 1. facing the way, or near enough that walking corrections take the rest: off they go
+        if clear(h) and (abs(dev) <= p.go_deg or abs(deviation_deg(route_way, h)) <= p.walk_on_deg):
+            self._orient_tries = 0
+            self._send_off(t, out, spoken=True)
+            return
+        self._orient_tries += 1
+        # 2. a small turn, read as anything from a nudge to a third of a right angle, then off:
+        #    only where every way it may end up is clear
+        if abs(dev) <= p.standing_slight_deg and self._fan_clear(pos, h, sign, need, walk, _SLIGHT_READ_DEG):
+            self._nudge(t, out, SLIGHT_RIGHT if sign > 0 else SLIGHT_LEFT)
+            return
+        # 3. a turn on the spot ended by the chime. It cannot be ended sooner than the person's
+        #    reaction at their turning rate, so it aims at a way at least that far round
+        least = self._least_rotation_deg()
+        target = way if abs(dev) >= least else self._reachable_way(pos, h, route_way, least, clear)
+        if target is not None:
+            tdev = deviation_deg(target, h)
+            self._turn_prompt(t, out, ROTATE_RIGHT if tdev > 0 else ROTATE_LEFT, target, tdev, walking=False)
+            return
+        # the way is nearer than a chime can stop a turn, and no other clear way is: round the
+        # long way (they stop where their own turn ends, or at the chime, and are looked at again)
+        cmd = ROTATE_LEFT if dev > 0 else ROTATE_RIGHT
+        self._turn_prompt(t, out, cmd, way, dev, walking=False)
+
+    def _least_rotation_deg(self) -> float:
+        """The smallest turn on the spot a chime can end: the turning rate over a simple reaction."""
+        r = self.reaction
+        return r.rotate_dps * (self.voice.chime_length_s() + r.simple_share_now * r.delay_s) + 8.0
+
+    def _reachable_way(
+        self,
+        pos: tuple[float, float],
+        heading: float,
+        route_way: float,
+        least_deg: float,
+        clear: Callable[[float], bool],
+    ) -> float | None:
+        """The clear way nearest the route's that a turn on the spot of at least ``least_deg`` reaches.
+
+        Only ways within ``walk_on_deg`` of the route's way count (from there walking corrections
+        take the rest); ``None`` when there is none.
         """
-        p = self._p
-        if self._standing_believed or self._halt_t is not None:
-            return p.arrival_radius_m  # told to stand: they are not walking on toward the goal
-        toward = 1.0
-        if self._geom is not None and self._pos is not None and self._heading is not None:
-            gx, gy = self._geom.goal
-            if math.hypot(gx - self._pos[0], gy - self._pos[1]) > 1e-6:
-                off = deviation_deg(bearing_deg(gx - self._pos[0], gy - self._pos[1]), self._heading)
-                toward = max(0.0, math.cos(math.radians(off)))
-        return p.arrival_radius_m + min(self._walk_speed_mps(), 1.5) * p.arrival_lead_s * toward
+        best: tuple[float, float] | None = None
+        for sign in (1, -1):
+            a = least_deg
+            while a <= 180.0:
+                b = wrap360(heading + sign * a)
+                off = abs(deviation_deg(route_way, b))
+                if off <= self._p.walk_on_deg and clear(b):
+                    if best is None or off < best[0]:
+                        best = (off, b)
+                    break
+                a += 5.0
+        return None if best is None else best[1]
 
-    def _predicted(self) -> tuple[tuple[float, float], float]:
-        """Where the user will be when a prompt said now takes effect: (position, progress).
+    def _nudge(self, t: float, out: list[Out], cmd: str) -> None:
+        """A "slight" to a standing user: they turn a little and set off; the walk is then guided."""
+        m, p = self.motion, self._p
+        s = self.voice.say(t, cmd, out)
+        heard = self.voice.heard_at(s)
+        self._dir_heard_t = heard
+        self.reaction.prompted(heard, direction_of(cmd), m.heading, turning=False)
+        self._trip = TripState.WALK
+        self._go_heard_t = heard
+        self._quiet_until = heard + self.reaction.delay_s + p.effect_s
 
-        The user walks on along the current heading for ``predict_s`` (the mean reaction time) at
-        the measured speed; prompts are decided for that point, so they come one reaction early.
+    def _fan_clear(
+        self,
+        pos: tuple[float, float],
+        heading: float,
+        sign: int,
+        need: float,
+        walk: float,
+        read_deg: tuple[float, float],
+    ) -> bool:
+        """Every heading a prompt read as ``read_deg`` of turning may leave a standing user on is clear."""
+        lo, hi = read_deg
+        a = lo
+        while a <= hi + 1e-9:
+            if self.probe.run_m(pos, heading + sign * a, need, walk, _GO_SPREAD_DEG) < walk:
+                return False
+            a += 2.0 * _GO_SPREAD_DEG  # the spread of each ray covers the gaps between them
+        return True
+
+    # TURN: a turn is being carried out; the chime ends it
+    def _turn(self, t: float, out: list[Out]) -> None:
+        m, p, w = self.motion, self._p, self._watch
+        assert w is not None and m.heading is not None
+        # the chime is acted on a simple reaction after it is heard: this turn's own delay (its
+        # start, measured) times the person's simple-to-choice share (learnt from earlier chimes)
+        own = w.delay_s if w.delay_s is not None else self.reaction.delay_s
+        lead = self.voice.chime_length_s() + self.reaction.simple_share_now * own
+        floor = 0.0 if w.walking else self.reaction.rotate_dps
+        verdict = w.step(
+            t,
+            m.heading,
+            m.rate_dps,
+            m.still_for(t),
+            lead_s=lead,
+            margin_deg=p.chime_margin_deg,
+            start_s=p.turn_start_s,
+            rate_floor_dps=floor,
+        )
+        if verdict == "wait":
+            if (
+                not w.walking
+                and m.walking
+                and w.command in (TURN_LEFT, TURN_RIGHT, SLIGHT_LEFT, SLIGHT_RIGHT)
+            ):
+                self._watch = None  # they turned by their own amount and set off: guide the walk
+                self._trip = TripState.WALK
+            return
+        if verdict == "chime":
+            if w.remaining_deg(m.heading) < -p.go_deg:
+                self._to_orient()  # well past the way: look again from where they face
+                return
+            if w.walking:
+                self._send_off(t, out, spoken=False)
+                return
+            # on the spot: stop turning here; the walk off follows in words once checked
+            s = self.voice.chime(t, out, walking=False)
+            heard = self.voice.heard_at(s)
+            if w.delay_s is not None and w.started_t is not None:
+                self._chime_heard = (heard, w.sign, w.delay_s)
+                self._chime_turn = (w.started_t, w.start_deg)
+            self._to_orient()
+            self._quiet_until = heard + self.reaction.simple_delay_s + _HALT_SETTLE_S
+            return
+        if verdict == "unheard":
+            self._to_orient()  # said again from where they face now (the turn start time has passed)
+            return
+        if verdict == "wrong_way":
+            self._to_orient()
+            self._quiet_until = _NEG_INF  # correct a mix-up at once
+            return
+        # settled short of or past the target: a walking turn walks on, a standing one looks again
+        self._watch = None
+        if m.walking:
+            self._trip = TripState.WALK
+            self._quiet_until = _NEG_INF
+        else:
+            self._to_orient()
+
+    # WALK: quiet unless a corner comes, the user drifts off, or they stopped
+    def _walk(self, t: float, out: list[Out]) -> None:
+        m, p, g = self.motion, self._p, self._geom
+        assert g is not None and m.pos is not None and m.heading is not None
+        if not m.walking:
+            go = self._go_heard_t
+            # told to go, they set off a reaction after hearing it; not by then: not heard
+            if go is None or t >= go + self.reaction.delay_s + _SETOFF_GRACE_S:
+                self._to_orient()
+                self._quiet_until = max(self._quiet_until, t)
+                return
+            if not self._setting_off(t):
+                return
+            # setting off (the measured speed lags a second): a corner close ahead still gets its
+            # prompt in time, at their pace; corrections wait for the heading of the first steps
+            self._corner(t, out)
+            return
+        self._go_heard_t = None
+        if self._corner(t, out):
+            return
+        run, explained = self._run_ahead()
+        # heading for something the route does not explain: correct now rather than stop later,
+        # once the last direction prompt has at least been heard
+        urgent = (
+            run < explained - _EXPECTED_SLACK_M
+            and run < self._stop_dist_m() * 1.5
+            and t >= self._dir_heard_t + self.reaction.delay_s
+        )
+        if t < self._quiet_until and not urgent:
+            return
+        # where the user will be when a correction said now takes effect
+        horizon = self.voice.length_s(SLIGHT_LEFT) + self.reaction.delay_s + p.effect_s
+        d = m.speed_mps * horizon
+        ux, uy = heading_vector(m.heading)
+        ahead = (m.pos[0] + ux * d, m.pos[1] + uy * d)
+        _, off_ahead = g.locate(ahead, self._s, _LOCATE_WINDOW_M + p.lookahead_m + d)
+        want = self._safe_bearing(m.pos, self._pursuit(m.pos, self._s))
+        dev = deviation_deg(want, m.heading)
+        if not urgent and abs(dev) <= p.straight_deg and abs(off_ahead) <= p.drift_m:
+            return
+        if abs(dev) <= p.hysteresis_deg:
+            return  # drifting, but already heading back
+        cmd = classify(dev, None, p)
+        if cmd == GO_STRAIGHT:
+            cmd = SLIGHT_RIGHT if dev > 0 else SLIGHT_LEFT
+        if cmd in (SLIGHT_LEFT, SLIGHT_RIGHT):
+            if self.voice.since(cmd, t) < p.effect_s + self.reaction.delay_s and not urgent:
+                return
+            s = self.voice.say(t, cmd, out)
+            heard = self.voice.heard_at(s)
+            self.reaction.prompted(heard, direction_of(cmd), m.heading, turning=m.turning())
+            self._quiet_until = heard + self.reaction.delay_s + p.effect_s
+            self._dir_heard_t = heard
+            return
+        self._turn_prompt(t, out, cmd, want, dev, walking=True)
+
+    def _next_corner(self) -> int | None:
+        """The next waypoint where the route really turns (a bend over ±:data:`_BEND_SPAN_M`)."""
+        g, p = self._geom, self._p
+        assert g is not None
+        for k in range(self._k, g.last_index):
+            if k in self._corners_done:
+                continue
+            if g.cum_m[k] - self._s > 6.0:
+                return None
+            if abs(g.bend_at(k, _BEND_SPAN_M)) > p.corner_deg:
+                return k
+        return None
+
+    def _corner(self, t: float, out: list[Out]) -> bool:
+        """A real corner ahead: its turn, timed to be carried out at the corner."""
+        m, p, g = self.motion, self._p, self._geom
+        assert g is not None and m.pos is not None and m.heading is not None
+        k = self._next_corner()
+        if k is None:
+            return False
+        target = g.bearing_out(k, _BEND_SPAN_M)
+        dev = deviation_deg(target, m.heading)
+        cmd = classify(dev, None, p)
+        if cmd in (GO_STRAIGHT, SLIGHT_LEFT, SLIGHT_RIGHT):
+            return False  # already heading about the way out: pursuit takes it
+        lead = self.voice.length_s(f"{cmd}_clock", command=cmd, clock=clock_of(dev)) + self.reaction.delay_s
+        dist = g.distance_to(m.pos, k)
+        if dist > self._speed_now(t) * lead + p.corner_lead_m:
+            return False
+        # this corner and the zig-zag waypoints of the same bend are taken by this one turn
+        self._corners_done.update(
+            j for j in range(k, g.last_index) if g.cum_m[j] - g.cum_m[k] <= _BEND_SPAN_M
+        )
+        self._turn_prompt(t, out, cmd, target, dev, walking=True)
+        return True
+
+    # HALT: "Stop." was said; once the user stands, a route from where they stand
+    def _halting(self, t: float, out: list[Out]) -> None:
+        m = self.motion
+        h = self._halt_heard_t
+        if h is None:
+            self._to_orient()
+            return
+        ready = t >= h + self.reaction.simple_delay_s + _HALT_SETTLE_S and not m.walking
+        if not ready and t < h + self.reaction.delay_s + 3.0:
+            return
+        self._halt_heard_t = None
+        pos = m.stand_xy or m.pos
+        self._to_orient()
+        if pos is not None:
+            out.append(ReplanRequest(t=t, x_m=pos[0], y_m=pos[1], reason="stopped"))
+
+    # -- prompts -------------------------------------------------------------------------------------
+    def _turn_prompt(
+        self, t: float, out: list[Out], cmd: str, target: float, dev: float, *, walking: bool
+    ) -> None:
+        m = self.motion
+        assert m.heading is not None
+        if cmd in (SLIGHT_LEFT, SLIGHT_RIGHT):
+            s = self.voice.say(t, cmd, out)
+        else:
+            s = self.voice.say(t, f"{cmd}_clock", out, command=cmd, clock=clock_of(dev))
+        heard = self.voice.heard_at(s)
+        self._dir_heard_t = heard
+        sign = direction_of(cmd)
+        self._watch = TurnWatch(cmd, sign, wrap360(target), m.heading, t, heard, walking)
+        self.reaction.prompted(heard, sign, m.heading, turning=m.turning())
+        self._trip = TripState.TURN
+        self._go_heard_t = None
+        # the same prompt again only once it could have been acted on (the watch decides sooner
+        # for a turn not begun)
+        self._quiet_until = heard + self._p.turn_start_s
+
+    def _send_off(self, t: float, out: list[Out], *, spoken: bool) -> None:
+        """'Go straight': spoken to a user standing at the start, the chime after a turn."""
+        s = self.voice.say(t, GO_STRAIGHT, out) if spoken else self.voice.chime(t, out, walking=True)
+        heard = self.voice.heard_at(s)
+        if not spoken and self._watch is not None and self._watch.delay_s is not None:
+            self._chime_heard = (heard, self._watch.sign, self._watch.delay_s)
+        self._watch = None
+        self._trip = TripState.WALK
+        self._go_heard_t = heard
+        self._quiet_until = heard + self.reaction.delay_s + self._p.effect_s
+
+    def _halt(self, t: float, out: list[Out]) -> None:
+        s = self.voice.say(t, "stop", out, tone=STOP_TONE)
+        self._reset_steering()
+        self._trip = TripState.HALT
+        self._halt_heard_t = self.voice.heard_at(s)
+
+    def _flush_info(self, t: float, out: list[Out]) -> None:
+        """Say a pending notice only where it cannot hold up a direction cue.
+
+        The speaker plays one phrase at a time: a notice playing when a corner's turn or a
+        correction is due would delay it by its whole length. So a notice waits for a walk with
+        no corner and nothing ahead for its airtime plus a prompt's; one not said within
+        :data:`_INFO_MAX_WAIT_S` is dropped (it was news then, not now).
         """
-        g, p, pos, h = self._geom, self._p, self._pos, self._heading
-        assert g is not None and pos is not None and h is not None
-        d = self._walk_speed_mps() * self._delay_s()
-        if d < 0.05:
-            return pos, self._s
-        ux, uy = heading_vector(h)
-        ahead = (pos[0] + ux * d, pos[1] + uy * d)
-        s_pred, _ = g.locate(ahead, self._s, _LOCATE_WINDOW_M + p.lookahead_m + d)
-        return ahead, max(self._s, s_pred)
+        if self._pending_info is None:
+            return
+        key, fields, since = self._pending_info
+        if t - since > _INFO_MAX_WAIT_S:
+            self._pending_info = None
+            return
+        m = self.motion
+        if self._trip != TripState.WALK or not m.walking or t < self._quiet_until:
+            return
+        g = self._geom
+        assert g is not None and m.pos is not None
+        busy_s = self.voice.length_s(key, **fields) + self.voice.length_s(TURN_LEFT) + self.reaction.delay_s
+        reach = self._speed_now(t) * busy_s + self._p.corner_lead_m
+        k = self._next_corner()
+        if k is not None and g.distance_to(m.pos, k) < reach:
+            return
+        run, explained = self._run_ahead()
+        if run < min(explained - _EXPECTED_SLACK_M, reach):
+            return
+        self._pending_info = None
+        self.voice.say(t, key, out, **fields)
 
-    def _desired_bearing(self, pos: tuple[float, float], s_m: float) -> float:
-        """Where the user at ``pos`` should head: pure pursuit of the route point ``lookahead_m`` on.
+    def _watch_chime_reaction(self, t: float) -> None:
+        """Learn from a turn the chime ended: the simple reaction delay and the turning rate.
 
-        The chord from the user to a point of the route a little ahead both follows the route
-        round a corner and pulls a drifting user back onto it (by ``atan(drift / lookahead)``),
-        and since the route keeps clear of obstacles, so does a short chord to it. Near the goal
-        the goal itself is the target.
+        From the chime heard until the heading stops moving (over a short window, not the
+        smoothed rate, which lags half a second): the simple delay; the fastest rate seen meanwhile
+        is the person's turning rate on the spot.
         """
+        ch = self._chime_heard
+        if ch is None:
+            return
+        heard, sign, choice_s = ch
+        rate = sign * self.motion.rate_over_dps(_STOP_WINDOW_S)
+        if t < heard:
+            return
+        if t - heard > 3.0:
+            self._chime_heard = None
+            return
+        if rate < _STOPPED_DPS:
+            self._chime_heard = None
+            t_stop = t - _STOP_WINDOW_S / 2.0
+            self.reaction.on_simple_reaction(t_stop - heard, choice_s)
+            if self._chime_turn is not None and self.motion.heading is not None:
+                t0, h0 = self._chime_turn
+                turned = sign * wrap180(self.motion.heading - h0)
+                if t_stop - t0 > 0.3 and turned > 20.0:
+                    self.reaction.on_rotation(turned / (t_stop - t0))  # people turn at a steady rate
+
+    # -- geometry ------------------------------------------------------------------------------------
+    def _pursuit(self, pos: tuple[float, float], s_m: float) -> float:
+        """Pure pursuit: the bearing from ``pos`` to the route point ``lookahead_m`` on from ``s_m``."""
         g, p = self._geom, self._p
         assert g is not None
         tx, ty = g.point_at(s_m + p.lookahead_m)
         if math.hypot(tx - pos[0], ty - pos[1]) < 1e-6:
             tx, ty = g.goal
         if math.hypot(tx - pos[0], ty - pos[1]) < 1e-6:
-            return self._heading if self._heading is not None else 0.0
+            return self.motion.heading if self.motion.heading is not None else 0.0
         return bearing_deg(tx - pos[0], ty - pos[1])
 
-    def _delay_s(self) -> float:
-        """The user's reaction delay: learnt from their turns, ``predict_s`` until then."""
-        return self.reaction.delay_s if self._p.reaction_samples > 0 else self._p.predict_s
-
-    def _walk_speed_mps(self) -> float:
-        """Speed over the last second of valid fixes (one-second baseline: fix noise averages out)."""
-        hist = self._hist
-        if len(hist) < 2:
-            return 0.0
-        (t0, x0, y0), (t1, x1, y1) = hist[0], hist[-1]
-        if t1 - t0 < 0.3:
-            return 0.0
-        return min(2.5, math.hypot(x1 - x0, y1 - y0) / (t1 - t0))
-
-    def _anticipate(self, dev: float) -> float:
-        """Deviation the user will have once they react, if they are turning toward the target."""
-        toward_dps = self._rate_dps * math.copysign(1.0, dev)
-        if dev == 0.0 or toward_dps <= self._p.turning_rate_dps:
-            return dev
-        p = self._p
-        lead_s = max(0.0, p.anticipation_s + self._delay_s() - p.predict_s)
-        lead = min(toward_dps * lead_s, p.max_anticipation_deg)
-        return math.copysign(max(0.0, abs(dev) - lead), dev)
-
-    def _halt(self, t: float, out: list[Out], *, replan: bool, spot: SpotTurn | None = None) -> None:
-        """Say "stop" and wait for the user to stand; ``replan``: then ask for a route from there.
-
-        ``spot``: the turn on the spot this "stop" ends (looked at again once the user stands).
-        """
-        self._reset_steering()
-        self._halt_t, self._halt_replan = t, replan
-        self._halt_spot = spot
-        self._halt_xy = self._pos
-        self._last_direction_t = t
-        self._standing_believed = True
-        if spot is None:
-            # the user carries out the turn on the spot before this "stop": its onset still
-            # measures their delay
-            self.reaction.prompted(t, 0, self._heading, turning=False)
-        self._say(t, "stop", out)
-
-    def _sharp_corner_ahead(self) -> bool:
-        """A corner sharper than ``sharp_turn_deg`` is one reaction time of walking ahead.
-
-        Walking people turn 0.5–1.5 s late, i.e. up to a metre off at a right angle; stopped
-        first, they turn where they stand and set off along a route planned from there.
-        """
-        g, p, pos = self._geom, self._p, self._pos
-        if p.sharp_turn_deg <= 0 or g is None or pos is None or self._k >= g.last_index:
-            return False
-        if abs(g.turn_at(self._k)) <= p.sharp_turn_deg:
-            return False
-        v = self._walk_speed_mps()
-        if v < _WALKING_MPS:
-            return False
-        if self._halt_xy is not None and math.dist(pos, self._halt_xy) < _CORNER_STOP_AGAIN_M:
-            return False  # just set off from a stop: this corner is the one turned at
-        return g.distance_to(pos, self._k) <= v * self._delay_s() + p.corner_stop_m
-
     def _safe_bearing(self, pos: tuple[float, float], desired: float) -> float:
-        """The heading nearest ``desired`` that stays clear even if carried out ``cone_deg`` off.
-
-        People carry a direction out to within ~15° (a nudge is 10–30°, a turn stopped by a
-        cue 0.5–1.5 s late). The bearing asked for must be safe for the next ``cone_s`` of walking
-        across that whole cone, so near a wall or a table corner the request leans away from it;
-        in the open it is the pursuit bearing itself.
-        """
-        if self._clearance is None:
+        """The bearing nearest ``desired`` that stays clear even if carried out ``cone_deg`` off."""
+        p = self._p
+        if not self.probe.known:
             return desired
-        p = self._p
-        x, y = pos
-        need = min(p.body_radius_m + p.safety_buffer_m, self._clearance(x, y) - 0.02)
-        dist = max(self._walk_speed_mps(), self.reaction.speed_mps) * p.cone_s
-        cone = p.cone_deg
+        need = self.probe.need_m(pos, p.body_radius_m + p.safety_buffer_m)
+        dist = self._pace_mps() * p.cone_s
+        got = self.probe.bearing_with_run(
+            pos, desired, need, dist, spread_deg=p.cone_deg, max_off_deg=p.max_lean_deg
+        )
+        return desired if got is None else got
 
-        def safe(b: float) -> bool:
-            return self._clear_run_m((x, y), b, need, dist, spread_deg=cone) >= dist
+    def _run_ahead(self) -> tuple[float, float]:
+        """(clear run along the heading, how much of it the route explains) in metres.
 
-        if safe(desired):
-            return desired
-        step = 5.0
-        k = 1
-        while k * step <= p.max_lean_deg:
-            for b in (desired - k * step, desired + k * step):
-                if safe(b):
-                    return wrap360(b)
-            k += 1
-        return desired
-
-    def _touch_in_s(self, horizon_s: float) -> float:
-        """Seconds until the body would come within ``safety_buffer_m`` of an obstacle, walking on.
-
-        Straight on along the current heading at the measured speed, on the map's clearance.
-        Room the fix already shows as short (a fix next to a wall) only counts when the walk
-        ahead goes deeper into it. ``inf`` when nothing is in the way (or no clearance is known).
+        The second is where the route itself turns away or ends: a wall beyond the next corner
+        (which gets its own turn prompt) or furniture beyond the goal (arrival stops the user)
+        is expected, not a danger, while the user heads along the route.
         """
-        if self._clearance is None or self._pos is None or self._heading is None:
-            return math.inf
-        v = self._walk_speed_mps()
-        if v < _WALKING_MPS:
-            return math.inf  # standing or turning on the spot (fix noise reads as ~0.1–0.2 m/s)
-        # the measured speed lags the feet by its baseline (a user setting off reads half their
-        # pace for half a second): the user's own cruising pace is the one to stop in time for
-        v = max(v, self._pace_mps())
-        p = self._p
-        x0, y0 = self._pos
-        now = self._clearance(x0, y0)
-        thr = min(p.body_radius_m + p.safety_buffer_m, now - 0.05)
-        dist = v * horizon_s
-        run = self._clear_run_m((x0, y0), self._heading, thr, dist, spread_deg=0.0)
-        return math.inf if run >= dist else (run + _RAY_STEP_M) / v
-
-    def _chord_clear(self, a: tuple[float, float], b: tuple[float, float]) -> bool:
-        """True if the body can walk straight from ``a`` to ``b`` keeping ``safety_buffer_m``."""
-        if self._clearance is None:
-            return True
-        p = self._p
-        need = min(p.body_radius_m + p.safety_buffer_m, self._clearance(*a) - 0.05)
-        n = max(1, math.ceil(math.dist(a, b) / 0.05))
-        for i in range(1, n + 1):
-            f = i / n
-            if self._clearance(a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])) < need:
-                return False
-        return True
-
-    def _in_flight(self, t: float) -> str | None:
-        """A slight/turn/rotate prompt the user has not carried out yet (or is carrying out)."""
-        c = self._flight
-        if c is None:
-            return None
-        p = self._p
-        settled = self._turned_since_prompt and self._still_since is not None
-        if t - self._flight_t > p.prompt_effect_s or (settled and t - self._still_since >= p.settle_s):
-            self._flight = None
-            if c in (SLIGHT_LEFT, SLIGHT_RIGHT) and self._announced == c and self._turned_since_prompt:
-                # "slight" is a one-off nudge: once done the user walks straight on by themselves.
-                # Not carried out at all, it stands and is repeated at the repeat interval.
-                self._announced = GO_STRAIGHT
-            return None
-        return c
-
-    def _evaluate(self, t: float, out: list[Out], force: bool = False) -> None:
-        """Decide whether a direction prompt is due now."""
-        g, p = self._geom, self._p
-        if self._state != "navigating" or g is None or self._replan_t is not None:
-            return
-        if not (self._pos_fresh(t) and self._heading_fresh(t)):
-            return
-        assert self._pos is not None and self._heading is not None
-        if self._k == g.last_index and g.distance_to(self._pos, self._k) <= p.arrival_radius_m * _QUIET_SHARE:
-            # the bearing to a point this close is noise: wait for arrival to confirm. Only
-            # well inside the radius: at its rim one noisy fix inside would silence the cue that
-            # ends a turn, and the user turns on and walks off
-            return
-        if self._spot is not None:
-            self._spot_step(t, out)
-            return
-        if self._hop_stop_t is not None:
-            if t >= self._hop_stop_t:
-                self._hop_stop_t = None
-                self._halt(t, out, replan=False)
-            return
-        if self._halt_t is not None:
-            # "stop" was said: once the user stands still (or had time to), give the way on
-            settled = (
-                t - self._halt_t >= self._delay_s() + _STOP_JITTER_S
-                and self._walk_speed_mps() < _STANDING_MPS
-                and self._still_since is not None
-                and t - self._still_since >= p.settle_s
+        m, p, g = self.motion, self._p, self._geom
+        assert m.pos is not None and m.heading is not None and g is not None
+        horizon = self._pace_mps() * 6.0
+        need = self.probe.need_m(m.pos, p.body_radius_m + 0.05)
+        run = self.probe.run_m(m.pos, m.heading, need, horizon)
+        dev = deviation_deg(self._pursuit(m.pos, self._s), m.heading)
+        if abs(dev) > p.straight_deg + p.hysteresis_deg:
+            return run, 0.0
+        k = self._next_corner()
+        if k is not None:
+            # a wall beyond the corner: its turn comes first -- if there is still time to say it
+            # (else the corner is a danger like any other, and the user is stopped before it)
+            dk = g.distance_to(m.pos, k)
+            v = max(m.speed_mps, self._pace_mps())
+            turn_s = (
+                self.voice.length_s("turn_left_clock", command=TURN_LEFT, clock=9) + self.reaction.delay_s
             )
-            if not settled and t - self._halt_t < p.prompt_effect_s:
-                return
-            replan, self._halt_t = self._halt_replan, None
-            sp, self._halt_spot = self._halt_spot, None
-            if sp is not None and sp.turned_deg(self._heading) < _NOT_TURNED_DEG:
-                # "stop" came before the turn could be seen and no turn came: not heard; the
-                # same prompt again at the repeat interval, not a rotate/stop chatter
-                self._announced = sp.command
-                self._last_direction_t = sp.t_said
-                return
-            self._announced = None
-            force = True
-            if replan and self._pos is not None:
-                # a fresh route from where the user stands, round whatever they nearly touched
-                out.append(ReplanRequest(t=t, x_m=self._pos[0], y_m=self._pos[1], reason="stopped"))
-                return
-        touch = self._touch_in_s(max(p.avoid_ahead_s, p.stop_ahead_s))
-        if not force and (touch <= p.stop_ahead_s or self._sharp_corner_ahead()):
-            self._halt(t, out, replan=True)
-            return
-        if self._is_standing(t):
-            self._standing_prompt(t, out, force)
-            return
-        if self._setoff_t is not None:
-            if self._walk_speed_mps() < _WALKING_MPS and t - self._setoff_t < p.prompt_effect_s:
-                # "go straight" was said to a standing user who has not set off yet: a turn
-                # prompt now is carried out after the go, at once and by a guessed amount
-                return
-            self._setoff_t = None
-        urgent = touch <= p.avoid_ahead_s
-        ppos, s_pred = self._predicted()
-        desired = self._safe_bearing(ppos, self._desired_bearing(ppos, s_pred))
-        dev = deviation_deg(desired, self._heading)
-        self._dev = dev
-        eff = self._anticipate(dev)
-        flight = self._in_flight(t)
-        if flight in (SLIGHT_LEFT, SLIGHT_RIGHT) and eff * direction_of(flight) > 0:
-            # the nudge already said will take ~20° of this: do not ask for it twice
-            eff = math.copysign(max(0.0, abs(eff) - _SLIGHT_EXPECTED_DEG), eff)
-        cmd = classify(eff, self._cmd, p)
-        if urgent and cmd == GO_STRAIGHT and abs(eff) > p.hysteresis_deg:
-            cmd = SLIGHT_RIGHT if eff > 0 else SLIGHT_LEFT  # on course for an obstacle: nudge now
-        if cmd != self._cmd:
-            self._cmd, self._cmd_since = cmd, t
-        # callouts and notices do not hold a direction prompt back: the speech queue puts TURN first
-        since_prompt = t - self._last_direction_t
-        turning = abs(self._rate_dps) > p.turning_rate_dps
-        if force or self._announced is None:
-            self._announce(t, cmd, out)
-        elif cmd != self._announced:
-            if cmd == GO_STRAIGHT:
-                # the stop cue for a turn is never held back: latency here means overshoot. A
-                # nudge ends by itself, so there is nothing to stop after "slight".
-                if self._announced not in (SLIGHT_LEFT, SLIGHT_RIGHT):
-                    self._announce(t, cmd, out)
-            elif flight is not None:
-                # one prompt at a time: people carry prompts out in the order heard, so a second
-                # one said before the first is done only lands late. Only a stronger request the
-                # same way gets through, when an obstacle is close ahead.
-                if urgent and direction_of(flight) == direction_of(cmd) and _stronger(cmd, flight):
-                    self._announce(t, cmd, out)
-            elif turning and since_prompt < p.repeat_interval_s:
-                return  # the user is turning: let it settle instead of piling prompts up
-            elif urgent or (
-                t - self._cmd_since >= p.dwell_s
-                and (since_prompt >= p.min_gap_s or _stronger(cmd, self._announced))
-            ):
-                self._announce(t, cmd, out)
-        else:
-            interval = p.reassure_interval_s if cmd == GO_STRAIGHT else p.repeat_interval_s
-            toward = self._rate_dps * direction_of(cmd) > p.turning_rate_dps
-            # turned, then stopped short of the target: say it again once the turn has settled
-            stopped_short = (
-                cmd != GO_STRAIGHT
-                and flight is None
-                and self._turned_since_prompt
-                and self._still_since is not None
-                and t - self._still_since >= p.settle_s
-            )
-            due = t - self._announced_t >= interval or stopped_short
-            if due and not toward and since_prompt >= p.min_gap_s:
-                self._announce(t, cmd, out)
+            if dk >= v * turn_s * _CORNER_LATE_SHARE or self._trip == TripState.TURN:
+                return run, dk
+            return run, 0.0
+        if self._k == g.last_index:
+            # furniture beyond the goal: arrival stops the user first -- if it can still be said
+            # in time for that (else it is a danger like any other)
+            v = max(m.speed_mps, self._pace_mps())
+            lead = self.voice.length_s("arrived", tone=ARRIVAL_TONE, destination=self._dest)
+            if run >= v * (lead + self.reaction.delay_s + _HALT_TIME_S):
+                return run, g.distance_to(m.pos, g.last_index)
+        return run, 0.0
 
-    def _is_standing(self, t: float) -> bool:
-        """The user stands: told so last ("stop", "rotate", a new trip), or measured still.
+    def _setting_off(self, t: float) -> bool:
+        """Sent off and not yet measured walking, but they may well be moving already."""
+        go = self._go_heard_t
+        return go is not None and not self.motion.walking and t >= go + 0.5 * self.reaction.delay_s
 
-        Measured only once the last direction prompt had time to take effect: right after "go
-        straight" a standing user is still standing for a reaction delay.
-        """
-        if self._standing_believed:
-            return True
-        return (
-            self._walk_speed_mps() < _STANDING_MPS and t - self._last_direction_t >= self._p.prompt_effect_s
+    def _speed_now(self, t: float) -> float:
+        """The speed to time prompts by: measured while walking, their pace while setting off."""
+        m = self.motion
+        if m.walking:
+            return m.speed_mps
+        return self._pace_mps() if self._setting_off(t) else 0.0
+
+    def _stop_dist_m(self) -> float:
+        """How far the user walks before a "Stop." said now has them standing."""
+        m, p = self.motion, self._p
+        v = max(m.speed_mps, self._pace_mps())
+        return v * (
+            self.voice.length_s("stop", tone=STOP_TONE)
+            + self.reaction.simple_delay_s
+            + _HALT_TIME_S
+            + p.stop_margin_s
         )
 
-    def _standing_prompt(self, t: float, out: list[Out], force: bool) -> None:
-        """Send a standing user off along a clear heading, or turn them on the spot toward one.
+    def _danger_ahead(self, t: float) -> bool:
+        """Walking on along the heading runs into something before a "Stop." said now would land.
 
-        A standing user is never given "slight"/"turn": they would turn by a guessed amount and
-        walk off at once. "Go straight" goes only when the heading is near the route's and the
-        walk along it stays clear until the next prompt could land; otherwise "rotate" with a
-        timed "stop" (:mod:`uwbnav.guidance.spot_turn`) turns them where they stand.
+        Not when the route explains it (a corner or the goal comes first, with prompts of its
+        own). While a walking turn is under way the heading sweeps, so only what is close
+        counts: the time "Stop." needs, without the margin.
         """
-        p = self._p
-        assert self._pos is not None and self._heading is not None
-        pos = self._stand_xy()
-        # after a few turns on the spot that found no clear way, settle for less buffer, down to
-        # the body itself (the planner's own margin): standing for ever is no guidance either
-        need = self._go_need_m(pos)
-        relax = min(self._spot_tries // _SPOT_TRIES_RELAX, 2)
-        if relax:
-            need = min(need, p.body_radius_m + (p.safety_buffer_m / 2.0 if relax == 1 else _GO_LAST_BUFFER_M))
-        route_way = self._safe_bearing(pos, self._desired_bearing(pos, self._s))
-        full = self._go_dist_m()
-        hop_need = _HOP_MIN_M + self._hop_slack_m()
-        kept = self._go_target
+        m = self.motion
         if (
-            kept is not None
-            and abs(deviation_deg(kept[0], route_way)) <= _GO_SEARCH_STEPS * 5.0
-            and self._clear_run_m(pos, kept[0], need, kept[1]) >= kept[1]
+            not self.probe.known
+            or not (m.walking or self._setting_off(t))
+            or m.pos is None
+            or m.heading is None
         ):
-            # the way the user is being turned to is still clear: keep it. Re-searching from
-            # each new fix flips between two clear ways either side of the route's and turns the
-            # user back and forth
-            desired, length = kept
-        else:
-            # a way clear for the whole walk-off; in a tight spot, one clear for a short hop
-            found = self._go_bearing(pos, route_way, need, full)
-            length = full
-            if found is None:
-                found, length = self._go_bearing(pos, route_way, need, hop_need), hop_need
-            desired = found if found is not None else route_way
-        dev = deviation_deg(desired, self._heading)
-        self._dev = dev
-        # on a clear bearing's fan already (a turn on the spot lands within ~±10°, the fan may be
-        # narrower): its own ray is then one of those checked
-        run, reach = 0.0, max(full, length)
-        if abs(dev) <= _GO_SPREAD_DEG:
-            run = self._clear_run_m(pos, self._heading, need, reach, spread_deg=0.0)
-        if run < length and abs(dev) <= p.standing_go_deg:
-            run = self._clear_run_m(pos, self._heading, need, reach)
-        go = run >= length
-        sign = 1 if dev > 0 else -1
-        cmd = GO_STRAIGHT if go else (ROTATE_RIGHT if sign > 0 else ROTATE_LEFT)
-        if cmd != self._cmd or abs(self._rate_dps) > p.turning_rate_dps:
-            # while the heading moves the user may be turning by themselves: nothing has settled
-            self._cmd, self._cmd_since = cmd, t
-        interval = p.reassure_interval_s if cmd == GO_STRAIGHT else p.repeat_interval_s
-        due = (
-            force
-            or self._announced is None
-            or (cmd != self._announced and t - self._cmd_since >= p.dwell_s)
-            or t - self._last_direction_t >= interval
+            return False
+        run, explained = self._run_ahead()
+        if explained > 0 and run >= explained - _EXPECTED_SLACK_M:
+            return False  # the way bends or ends before the obstacle: the route's prompts handle it
+        dist = self._stop_dist_m()
+        if self._trip == TripState.TURN:
+            v = max(m.speed_mps, self._pace_mps())
+            dist = v * (self.voice.length_s("stop", tone=STOP_TONE) + self.reaction.simple_delay_s)
+        return run < dist
+
+    def _go_need_m(self, pos: tuple[float, float]) -> float:
+        """Room the walk off must keep; after repeated tries without a way, a little less."""
+        p = self._p
+        relax = min(self._orient_tries // _RELAX_EVERY, 2)
+        want = p.body_radius_m + p.safety_buffer_m * (1.0, 0.5, 0.2)[relax]
+        return self.probe.need_m(pos, want)
+
+    def _walk_off_m(self) -> float:
+        """A standing user sent off must have this much clear walk: until a "Stop." could land.
+
+        Relaxed a step after repeated tries without a way (standing for ever is no guidance).
+        """
+        relax = (1.0, 0.75, 0.5)[min(self._orient_tries // _RELAX_EVERY, 2)]
+        v = self._pace_mps()
+        full = v * (
+            self.voice.length_s("stop", tone=STOP_TONE)
+            + self.reaction.simple_delay_s
+            + _HALT_TIME_S
+            + self._p.walk_off_s
         )
-        if not due:
-            return
-        if go:
-            self._spot_tries = 0
-            self._go_target = None
-            self._announce(t, GO_STRAIGHT, out)
-            self._setoff_t = t
-            if run < full:
-                # a hop: "stop" said the hop's walking time after "go", so both land a reaction
-                # late and the user stops short of what the walk runs into
-                self._hop_stop_t = t + (run - self._hop_slack_m()) / self._pace_mps()
-            return
-        self._spot_tries += 1
-        self._go_target = (desired, length)
-        self._spot = SpotTurn(t_said=t, sign=sign, target_deg=desired, start_deg=self._heading)
-        self._announce(t, self._spot.command, out)
-
-    def _stand_xy(self) -> tuple[float, float]:
-        """Where the user stands: the mean of the fixes since they stopped (see ``StandPoint``)."""
-        assert self._pos is not None
-        mean = self._stand.xy
-        return mean if mean is not None and self._stand.count >= _STAND_MIN_FIXES else self._pos
-
-    def _spot_step(self, t: float, out: list[Out]) -> None:
-        """A turn on the spot is under way: say "stop" one reaction delay before it is done."""
-        sp = self._spot
-        assert sp is not None and self._heading is not None
-        verdict = sp.step(t, self._heading, self._rate_dps, self._delay_s(), self.reaction.rotate_dps)
-        if verdict == "wait":
-            return
-        if verdict == "unheard":
-            self._spot = None  # still standing; the prompt is repeated at the repeat interval
-            return
-        if sp.seen and sp.turned_deg(self._heading) >= _LEARN_ROTATION_DEG:
-            self.reaction.on_rotation(sp.peak_dps)
-        self._halt(t, out, replan=False, spot=sp)
-
-    def _go_dist_m(self) -> float:
-        """The walk off a standing user must have clear: until a correction can land.
-
-        That is one reaction delay plus the time to see the walk, at the user's pace.
-        """
-        return max(_GO_MIN_M, self._pace_mps() * (self._delay_s() + _SEE_WALK_S))
-
-    def _hop_slack_m(self) -> float:
-        """How far a timed hop may overrun: the spread of two reaction delays, at the user's pace."""
-        return self._pace_mps() * 2.0 * _HOP_JITTER_S + _RAY_STEP_M
-
-    def _clear_run_m(
-        self,
-        pos: tuple[float, float],
-        bearing: float,
-        need_m: float,
-        max_m: float,
-        spread_deg: float = _GO_SPREAD_DEG,
-    ) -> float:
-        """How far walking straight along ``bearing`` from ``pos`` keeps ``need_m`` of room.
-
-        Checked up to ``max_m``, across the heading's own uncertainty (``spread_deg`` either side:
-        IMU error and the first steps' sway).
-        """
-        if self._clearance is None:
-            return max_m
-        x, y = pos
-        run = max_m
-        for a in (0.0, -spread_deg, spread_deg) if spread_deg > 0.0 else (0.0,):
-            ux, uy = heading_vector(bearing + a)
-            d = _RAY_STEP_M
-            while d <= run + 1e-9:
-                if self._clearance(x + ux * d, y + uy * d) < need_m:
-                    run = d - _RAY_STEP_M
-                    break
-                d += _RAY_STEP_M
-        return max(0.0, run)
+        return max(_GO_MIN_M, relax * full)
 
     def _pace_mps(self) -> float:
-        """The speed to keep safe at: the user's learnt cruising pace, or a brisk indoor walk.
-
-        Before the first second of walking nothing is known of them; a slow prior would send
-        a fast walker off along a walk that is only clear for a slow one.
-        """
+        """The pace to keep safe at: the user's learnt cruising speed, or a brisk walk until learnt."""
         r = self.reaction
         return r.speed_mps if r.speed_learnt else max(r.speed_mps, _BRISK_MPS)
 
-    def _go_need_m(self, pos: tuple[float, float]) -> float:
-        """Room the walk off must keep: body + buffer, or what the spot itself has, if less."""
-        p = self._p
-        full = p.body_radius_m + p.safety_buffer_m
-        if self._clearance is None:
-            return full
-        return min(full, self._clearance(*pos) - 0.02)
 
-    def _go_bearing(
-        self, pos: tuple[float, float], desired: float, need_m: float, length_m: float
-    ) -> float | None:
-        """The bearing nearest ``desired`` with ``length_m`` of clear walk (see ``_clear_run_m``).
-
-        ``None`` when there is none within 90° of it.
-        """
-        if self._clearance is None:
-            return desired
-        for k in range(_GO_SEARCH_STEPS + 1):
-            for b in (desired,) if k == 0 else (desired - k * 5.0, desired + k * 5.0):
-                if self._clear_run_m(pos, b, need_m, length_m) >= length_m:
-                    return wrap360(b)
-        return None
-
-    def _announce(self, t: float, cmd: str, out: list[Out]) -> None:
-        self._announced, self._announced_t = cmd, t
-        self._last_direction_t = t
-        self._turned_since_prompt = False
-        self._flight, self._flight_t = (None, t) if cmd == GO_STRAIGHT else (cmd, t)
-        # "stop" and "rotate" leave the user standing; anything else sets them walking
-        self._standing_believed = cmd in (ROTATE_LEFT, ROTATE_RIGHT)
-        turning = abs(self._rate_dps) > self._p.turning_rate_dps
-        self.reaction.prompted(t, direction_of(cmd), self._heading, turning=turning)
-        self._say(t, cmd, out)
-
-
-_STRENGTH = {
-    GO_STRAIGHT: 0,
-    SLIGHT_LEFT: 1,
-    SLIGHT_RIGHT: 1,
-    TURN_LEFT: 2,
-    TURN_RIGHT: 2,
-    ROTATE_LEFT: 3,
-    ROTATE_RIGHT: 3,
-}
-
-
-def _stronger(cmd: str, than: str | None) -> bool:
-    """``cmd`` asks for more turning than ``than`` in the same direction (an escalation)."""
-    if than is None or direction_of(cmd) != direction_of(than):
-        return than == GO_STRAIGHT and _STRENGTH.get(cmd, 0) >= 2
-    return _STRENGTH.get(cmd, 0) > _STRENGTH.get(than, 0)
+__all__ = ["GUIDE_KEYS", "PRIORITIES", "WALKING_MPS", "Guide", "Out", "spoken_distance_m"]

@@ -1,8 +1,14 @@
 """Every guidance threshold, declared once with unit, bounds and the reason for its default.
 
 The config loader maps the TOML section ``[guidance]`` onto these fields by name, so the field
-names are config keys. docs/guidance.md explains each default against the published guidance for
-blind wayfinding (HARDWARE.md §7: Wayfindr, NavCog) and the simulated-walker figures.
+names are config keys. docs/guidance.md explains the design they belong to; each field's own
+text says why its default is what it is. Grouped by the rule they serve:
+
+* what a direction prompt says (the bands of :func:`uwbnav.guidance.deviation.classify`);
+* when a standing user is sent off, and how a turn is ended (the chime);
+* when a walking user is corrected, and how corners are announced;
+* safety (the look-ahead "Stop.");
+* arrival, callouts, re-routing, and position/heading loss.
 """
 
 from __future__ import annotations
@@ -16,354 +22,247 @@ from uwbnav.tunables import tunable
 
 @dataclass(frozen=True, slots=True)
 class GuidanceParams:
-    """Tunables of the deviation-to-command mapping, arrival, callouts, off-route and position loss."""
+    """Tunables of guidance (see the module docstring for the groups)."""
 
+    # -- what a direction prompt says ------------------------------------------------------------
     straight_deg: float = tunable(
-        10.0,
+        15.0,
         "deg",
         5.0,
         45.0,
-        "|deviation| up to this is 'go straight'. HARDWARE.md §7 suggests 15–20° without a slight band; "
-        "with one, 10° is where a 10–30° nudge stops overshooting on average, and the drift next to "
-        "furniture stays under ~0.18 m per metre walked.",
+        "a walking user heading within this of the way on hears nothing: walking without sight "
+        "wobbles ~4° rms and drifts, and a prompt for less would be one every few steps "
+        "(HARDWARE.md §7 suggests 15–20°).",
     )
     slight_deg: float = tunable(
+        40.0,
+        "deg",
+        0.0,
+        135.0,
+        "corrections up to this are 'slight left/right' (people turn 5–35° for it; NavCog's slight "
+        "band is 22.5–60°); 0 = off, the paper's Fig. 5 table.",
+    )
+    rotate_deg: float = tunable(
+        110.0,
+        "deg",
+        20.0,
+        170.0,
+        "beyond this the prompt is 'rotate' (stop and turn on the spot, then wait for the chime); "
+        "a 'turn' is read as anything from 40° to 110°, so beyond that it always falls short.",
+    )
+    hysteresis_deg: float = tunable(
+        5.0,
+        "deg",
+        0.0,
+        20.0,
+        "a command's band widened by this once it is chosen: BNO055 noise and head sway (5–10°).",
+    )
+    # -- standing users, and the end of a turn -----------------------------------------------------
+    go_deg: float = tunable(
+        20.0,
+        "deg",
+        5.0,
+        45.0,
+        "a standing user facing within this of a clear way is sent off with 'go straight': a turn on "
+        "the spot lands within ±10–20° anyway, and walking corrections take the rest.",
+    )
+    walk_on_deg: float = tunable(
         45.0,
         "deg",
         0.0,
         90.0,
-        "|deviation| from straight_deg up to this is 'slight left/right' (0 = off: the paper's Fig. 5 "
-        "table): people read 'slight' as 10–30°, so a small correction is not overdone as a full turn.",
+        "a standing user facing within this of the route's way, along a clear walk, is sent off as "
+        "they face and steered while walking: a turn on the spot cannot be ended more finely than "
+        "the turning rate times a reaction delay (~60–90°), so a small one lands as far the other side.",
     )
-    rotate_deg: float = tunable(
-        95.0,
+    standing_slight_deg: float = tunable(
+        50.0,
         "deg",
-        60.0,
-        170.0,
-        "|deviation| beyond this is 'rotate' (turn on the spot, then wait for 'go straight'): a standing "
-        "user told 'turn' turns 30–90° on the spot and sets off, so beyond ~90° a turn always falls "
-        "short (HARDWARE.md §7 puts rotate beyond ~120–135° for walking users).",
-    )
-    hysteresis_deg: float = tunable(
-        4.0,
-        "deg",
-        0.0,
-        20.0,
-        "a command is kept until the deviation leaves its band by this much: HARDWARE.md §7 asks for "
-        "5–10°, enough for BNO055 noise and head sway while walking.",
-    )
-    anticipation_s: float = tunable(
-        1.0,
-        "s",
-        0.0,
-        2.0,
-        "while the user turns toward the target, 'go straight' fires this many seconds of turn early: "
-        "NavCog users over-rotate ~17° and the stop cue must absorb the reaction time.",
-    )
-    max_anticipation_deg: float = tunable(
-        60.0,
-        "deg",
-        0.0,
-        90.0,
-        "cap on that early trigger, so a fast head flick never makes 'go straight' fire far too early.",
-    )
-    predict_s: float = tunable(
-        1.0,
-        "s",
-        0.0,
-        3.0,
-        "prompts are decided for where the user will be this long from now (walking on at the measured "
-        "speed): people act on a prompt 0.5–1.5 s after hearing it, so the prompt comes that much early.",
-    )
-    reaction_samples: int = tunable(
-        9,
-        "prompts",
-        0,
-        50,
-        "the user's own reaction delay is learnt from the last this many turn prompts (time to the "
-        "turn's onset, median with predict_s as a prior) and replaces predict_s in the prediction, the "
-        "corner stop and the go-straight lead: reaction time is a personal trait. 0 = off.",
-    )
-    prompt_effect_s: float = tunable(
-        2.0,
-        "s",
-        0.5,
         10.0,
-        "a turn prompt counts as in flight this long (reaction up to 1.5 s plus the turn) unless the "
-        "turn is seen to start and settle; meanwhile the same request is not repeated or stacked.",
+        120.0,
+        "a standing user who must turn by up to this, where every way a 'slight' may leave them "
+        "(5–35°) is clear, hears 'slight …' and sets off; otherwise 'rotate …' (they turn on the "
+        "spot and wait for the chime).",
     )
-    turning_rate_dps: float = tunable(
-        25.0,
-        "deg/s",
-        5.0,
-        180.0,
-        "above this heading rate the user is turning: no new prompt until it settles (no pile-up); "
-        "head sway while walking stays below it, a deliberate turn is 45–90°/s.",
-    )
-    rate_tau_s: float = tunable(
-        0.25,
+    walk_off_s: float = tunable(
+        0.3,
         "s",
-        0.02,
-        2.0,
-        "time constant of the heading-rate low-pass: rejects single-sample IMU jitter, still sees a turn "
-        "start within a quarter second.",
-    )
-    settle_s: float = tunable(
-        0.5,
-        "s",
-        0.1,
+        0.0,
         5.0,
-        "a user who turned after a turn prompt and then stood still this long, short of the target, "
-        "hears the prompt again (no need to wait for the full repeat interval).",
+        "the walk a standing user is sent on must stay clear for as long as a 'Stop.' takes to be "
+        "heard and acted on, plus this.",
     )
-    dwell_s: float = tunable(
+    chime_margin_deg: float = tunable(
+        5.0,
+        "deg",
+        0.0,
+        30.0,
+        "the chime that ends a turn is timed to land this much before the target: stopping a turn "
+        "takes a few tenths of a second, and falling short is corrected while walking, an overshoot "
+        "may face a wall.",
+    )
+    turn_start_s: float = tunable(
+        3.5,
+        "s",
+        1.0,
+        10.0,
+        "a turn not begun this long after its prompt was heard was not taken in: it is said again "
+        "(people react within 0.5–2 s).",
+    )
+    # -- walking users -------------------------------------------------------------------------
+    lookahead_m: float = tunable(
+        1.2,
+        "m",
         0.2,
-        "s",
-        0.0,
-        3.0,
-        "a new turn category must hold this long before it is spoken: a glance of the head-mounted IMU "
-        "is shorter. 'Go straight' and prompts after a waypoint change skip it.",
+        5.0,
+        "pure pursuit: the way on is the bearing to the route point this far ahead, which follows "
+        "a bend and pulls a drifting user back (by atan(drift / lookahead)).",
     )
-    min_gap_s: float = tunable(
-        0.8,
+    drift_m: float = tunable(
+        0.3,
+        "m",
+        0.05,
+        2.0,
+        "a walking user is corrected only when, by the time a correction could take effect, they "
+        "would be this far off the route, or heading more than straight_deg off: calm beats exact, "
+        "and the route keeps its own margin from obstacles.",
+    )
+    effect_s: float = tunable(
+        1.2,
         "s",
-        0.0,
+        0.2,
         10.0,
-        "minimum time between two direction prompts (a short prompt takes ~0.6 s to say); the stop cue "
-        "'go straight', 'stop', escalations (slight → turn) and safety/arrival messages are exempt.",
+        "after a direction prompt is heard, the user's reaction delay plus this passes before the "
+        "next one: a second prompt said while the first is being carried out is carried out late.",
     )
     repeat_interval_s: float = tunable(
-        5.0,
+        6.0,
         "s",
         1.0,
         60.0,
-        "a standing turn/rotate command is repeated no more often than this, and only while the user "
-        "is not already turning toward the target.",
+        "the same direction prompt is said again no sooner than this (NavCog3 repeats an action at "
+        "most every 15 s; a standing user without a word for 6 s may walk on by themselves).",
     )
-    reassure_interval_s: float = tunable(
+    corner_deg: float = tunable(
+        35.0,
+        "deg",
         10.0,
-        "s",
-        2.0,
         120.0,
-        "'go straight' reassurance repeat: Wayfindr Rec 2.0 reassures every ~10 m; at indoor walking "
-        "speed (~1 m/s) 10 s is the same order without talking over the room.",
+        "a route corner sharper than this gets its own turn prompt, timed to be carried out at the "
+        "corner; gentler bends are followed by pursuit and an occasional 'slight'.",
     )
-    arrival_radius_m: float = tunable(
-        1.0,
-        "m",
-        0.2,
-        3.0,
-        "'arrived' inside this distance of the goal: HARDWARE.md §7 suggests 1–1.5 m for ranging noise "
-        "and body NLOS; 1 m is within reach of a long cane.",
-    )
-    arrival_lead_s: float = tunable(
-        0.5,
-        "s",
-        0.0,
-        3.0,
-        "'arrived' is said this many seconds of walking before the arrival radius: a user stops 0.5–1.5 s "
-        "after hearing it, so they come to a halt inside the radius instead of walking on past the goal "
-        "(often into the furniture the destination is).",
-    )
-    arrival_confirm_fixes: int = tunable(
-        3,
-        "fixes",
-        1,
-        50,
-        "consecutive valid fixes inside the arrival radius before 'arrived' (HARDWARE.md §7: 'for a "
-        "couple of updates'), so one noisy fix never ends a trip.",
-    )
-    pass_radius_m: float = tunable(
-        0.5,
-        "m",
-        0.1,
-        3.0,
-        "steering moves on to the following waypoint inside this radius (or once the user is past the "
-        "waypoint along the path): ~one stride, so corners are not cut into furniture.",
-    )
-    lookahead_m: float = tunable(
-        1.0,
-        "m",
-        0.2,
-        5.0,
-        "pure pursuit: guidance steers at the route point this far ahead of the user's projection on "
-        "the route, so a sideways drift of e metres is corrected by atan(e / lookahead) as well as a "
-        "heading error. About one reaction time of walking.",
-    )
-    body_radius_m: float = tunable(
-        0.25,
-        "m",
-        0.0,
-        1.0,
-        "the user's body radius for the look-ahead collision check (the same as planning.body_radius_m).",
-    )
-    avoid_ahead_s: float = tunable(
-        2.0,
-        "s",
-        0.0,
-        10.0,
-        "if walking on along the current heading would bring the body within safety_buffer_m of an "
-        "obstacle of the map within this time, the correction is said at once (no dwell, no gap). "
-        "Beyond stop_ahead_s it only matters if larger: 2.5 s measured no better than 2.0 s (the "
-        "nudge was overtaken by the stop), 3 s worse.",
-    )
-    stop_ahead_s: float = tunable(
-        2.0,
-        "s",
-        0.0,
-        10.0,
-        "the same check within this time says 'stop' (SAFETY): a user reacting 1.5 s late at 1 m/s "
-        "still stops in front of it. 0 = never.",
-    )
-    safety_buffer_m: float = tunable(
-        0.15,
-        "m",
-        0.0,
-        1.0,
-        "clearance beyond the body radius the look-ahead check keeps: what the position fix may be off "
-        "by sideways most of the time (the fix's 1σ estimate is ~0.18 m), without stopping the user "
-        "in every aisle. Simulated: 0.1 m 85.5 %, 0.15–0.2 m 90.5 %, 0.3 m 84 % static success.",
-    )
-    standing_go_deg: float = tunable(
-        20.0,
-        "deg",
-        0.0,
-        90.0,
-        "a standing user is sent off with 'go straight' when the heading is within this of the "
-        "route's and the walk ahead is clear; further off they are turned on the spot first "
-        "('rotate …', ended by a timed 'stop'), so nobody sets off at a guessed angle.",
-    )
-    sharp_turn_deg: float = tunable(
-        60.0,
-        "deg",
-        0.0,
-        180.0,
-        "a corner turning more than this gets 'stop' one reaction time before it (0 = never): a walking "
-        "turn started 0.5–1.5 s late lands up to a metre wide; standing, the turn is made on the spot.",
-    )
-    corner_stop_m: float = tunable(
+    corner_lead_m: float = tunable(
         0.3,
         "m",
         0.0,
-        3.0,
-        "'stop' for a sharp corner comes when the user is this much plus one reaction time of walking "
-        "from it, so most people stop at the corner, few past it.",
+        2.0,
+        "a corner's turn prompt lands this far before the corner: a walking turn sweeps a radius "
+        "of ~0.6 m at half pace.",
+    )
+    # -- safety ------------------------------------------------------------------------------------
+    body_radius_m: float = tunable(
+        0.25,
+        "m",
+        0.1,
+        1.0,
+        "the user's body as a circle (the planner's inflation radius, planning.body_radius_m).",
+    )
+    safety_buffer_m: float = tunable(
+        0.1,
+        "m",
+        0.0,
+        1.0,
+        "clearance beyond the body radius the look-ahead keeps: about the fix error's 1σ sideways, "
+        "without stopping the user in every aisle.",
+    )
+    stop_margin_s: float = tunable(
+        0.5,
+        "s",
+        0.0,
+        5.0,
+        "'Stop.' is said when the walk ahead, at the user's pace, runs into something within the "
+        "time the word takes to be heard and acted on plus this (coming to a halt takes 0.2–0.5 s).",
     )
     cone_deg: float = tunable(
         15.0,
         "deg",
         0.0,
-        60.0,
-        "a direction asked for must keep clear even if carried out this far off either way (people "
-        "turn to ~±15°): near an obstacle the request leans away from it until the cone is clear.",
+        45.0,
+        "a direction asked for must stay clear even if carried out this far off (people carry a "
+        "direction out to within ~15°).",
     )
-    cone_s: float = tunable(
-        2.0,
-        "s",
-        0.0,
-        10.0,
-        "how far ahead (in walking time, at least 0.7 m/s) the cone must be clear: one reaction time "
-        "for the next correction.",
-    )
+    cone_s: float = tunable(2.0, "s", 0.0, 10.0, "… for this long of walking at the user's pace.")
     max_lean_deg: float = tunable(
-        60.0,
-        "deg",
-        0.0,
-        90.0,
-        "the request leans at most this far from the route's own direction; beyond it the stop "
-        "check and a new route take over.",
+        60.0, "deg", 0.0, 120.0, "the safe way may lean at most this far from the pursuit bearing."
+    )
+    # -- arrival, callouts, route ------------------------------------------------------------------
+    arrival_radius_m: float = tunable(
+        1.0,
+        "m",
+        0.3,
+        5.0,
+        "'arrived' once the user stands, or will stop, inside this distance of the goal: 1–1.5 m for "
+        "ranging noise and body NLOS (HARDWARE.md §7), within reach of a long cane.",
+    )
+    arrival_confirm_fixes: int = tunable(
+        3,
+        "fixes",
+        1,
+        20,
+        "consecutive valid fixes that must agree before 'arrived' (one noisy fix never ends a trip).",
+    )
+    pass_radius_m: float = tunable(
+        0.5, "m", 0.05, 3.0, "standing this close to a waypoint passes it: the next leg is the one to follow."
     )
     callout_distances_m: tuple[float, ...] = tunable(
-        (6.0, 3.0),
+        (6.0,),
         "m",
         0.5,
         50.0,
-        "remaining route distances announced on approach to the goal: Wayfindr Rec 2.0 announces "
-        "features 6 ± 1 m ahead; 3 m is added because the paper's room is only 7.5 m across.",
-    )
-    turn_callout_m: float = tunable(
-        2.0,
-        "m",
-        0.0,
-        10.0,
-        "'in N metres, turn left/right' this far before a waypoint with a real turn (0 = off): two "
-        "strides of warning before the turn prompt itself.",
-    )
-    callout_max_delay_s: float = tunable(
-        2.0,
-        "s",
-        0.0,
-        10.0,
-        "a callout held back by the prompt gap is dropped once it is this old (its distance is stale).",
+        "remaining distances announced once on approach (Wayfindr Rec 2.0: 6 ± 1 m ahead); one is "
+        "enough to say the end is near without talking over the room.",
     )
     off_route_m: float = tunable(
-        0.4,
+        0.6,
         "m",
-        0.3,
+        0.1,
         10.0,
-        "further than this from the route polyline is off route (a new route from where the user is): "
-        "the paper's room has 1.0–1.2 m aisles, so 1 m off route is already inside the furniture; "
-        "0.4 m is ~1.5× the fix error's 90th percentile.",
-    )
-    reroute_m: float = tunable(
-        0.25,
-        "m",
-        0.05,
-        5.0,
-        "further than this beside the route, where the straight way back to the pursuit point would "
-        "pass an obstacle closer than safety_buffer_m, a new route is asked for at once and silently.",
+        "further than this from the route for off_route_confirm_s: a new route from where the user "
+        "is, without a word (the next prompt says what to do; NavCog calls off-route only beyond 6 m).",
     )
     off_route_confirm_s: float = tunable(
-        0.5,
+        1.0,
         "s",
         0.0,
-        30.0,
-        "off route must last this long before a replan is asked for, so one NLOS-biased fix does not "
-        "(the positioner's filter already smooths over ~0.5 s).",
+        10.0,
+        "how long the user must be off route before re-routing (one noisy fix never re-routes).",
     )
     replan_retry_s: float = tunable(
-        5.0,
-        "s",
-        0.5,
-        60.0,
-        "if no new route arrived this long after a replan request, ask again.",
+        5.0, "s", 0.5, 60.0, "a re-route not answered by a new route is asked for again after this."
     )
+    # -- position and heading loss -------------------------------------------------------------------
     stale_fix_s: float = tunable(
-        1.5,
-        "s",
-        0.2,
-        30.0,
-        "no fix at all for this long: 'stop, position lost'. About 1.5 m of walking at indoor speed.",
+        1.5, "s", 0.2, 30.0, "no fix at all for this long: 'Stop. Position lost.' (about 1.5 m of walking)."
     )
     lost_confirm_s: float = tunable(
         1.0,
         "s",
         0.1,
         30.0,
-        "only invalid (degraded) fixes for this long: 'stop, position lost'. Shorter than stale_fix_s "
-        "because the positioner is telling us positively that it does not know.",
+        "only invalid fixes for this long: 'Stop. Position lost.' (the positioner says it does not know).",
     )
     resume_confirm_fixes: int = tunable(
-        3,
-        "fixes",
-        1,
-        50,
-        "consecutive valid fixes needed after a loss before guidance resumes ('position found').",
+        3, "fixes", 1, 50, "consecutive valid fixes before guidance resumes after a loss."
     )
     lost_repeat_s: float = tunable(
-        10.0,
+        15.0,
         "s",
         2.0,
-        120.0,
-        "'stop, position lost' is repeated this often while the loss lasts, so the user is not left "
-        "wondering whether the device died.",
+        300.0,
+        "while lost, the loss is said again at most this often (calm, but not forgotten).",
     )
     heading_stale_s: float = tunable(
-        1.0,
-        "s",
-        0.1,
-        30.0,
-        "no heading sample for this long: 'stop, direction lost' (no direction can be given without it).",
+        1.0, "s", 0.1, 30.0, "no heading for this long: 'Stop. Direction lost.' (no direction can be given)."
     )
     max_fix_error_m: float = tunable(
         1.0,

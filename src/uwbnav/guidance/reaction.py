@@ -63,8 +63,12 @@ class ReactionEstimator:
         self.prior_rotate_dps = prior_rotate_dps
         self._rotations: deque[float] = deque(maxlen=max(1, window))
         self.rotate_dps = prior_rotate_dps
-        self._pending: tuple[float, int, float] | None = None  # (t said, direction, heading then)
+        self._pending: tuple[float, int, float] | None = None  # (t heard, direction, heading then)
         self.delay_s = prior_s
+        #: a simple reaction (the chime, "stop") is quicker than a left/right choice; until some are
+        #: seen it is taken as this share of the choice delay (simple vs. choice reaction time)
+        self.simple_share = 0.8
+        self._stops: deque[float] = deque(maxlen=max(1, window))
 
     def reset(self) -> None:
         """Forget everything learnt (a new user)."""
@@ -75,9 +79,10 @@ class ReactionEstimator:
         self._speeds.clear()
         self.speed_mps = self.prior_speed_mps
         self._pending = None
+        self._stops.clear()
 
     def prompted(self, t: float, direction: int, heading_deg: float | None, *, turning: bool) -> None:
-        """A prompt was said at ``t``; ``direction`` +1 right, −1 left, 0 for none (go straight, stop).
+        """A prompt was heard at ``t``; ``direction`` +1 right, −1 left, 0 for none (go straight, stop).
 
         Only a turn prompt said to a user who is not turning already gives a clean sample; any
         other prompt cancels the one being watched (the user may act on the newer one instead).
@@ -102,8 +107,27 @@ class ReactionEstimator:
         if not self.min_s <= delay <= self.max_s:
             return None  # a glance before anyone can react, or a very late one: not a reaction
         self.samples.append(delay)
-        self.delay_s = median([*self.samples, *([self.prior_s] * self.prior_weight)])
+        # the prior only steadies the first samples; from three on they speak for themselves
+        prior = [self.prior_s] * (self.prior_weight if len(self.samples) < 3 else 0)
+        self.delay_s = median([*self.samples, *prior])
         return delay
+
+    @property
+    def simple_share_now(self) -> float:
+        """A simple reaction's delay over a choice reaction's, for this user (learnt, else the prior)."""
+        if not self._stops:
+            return self.simple_share
+        return median([*self._stops, self.simple_share])
+
+    @property
+    def simple_delay_s(self) -> float:
+        """The delay of a simple reaction (stop turning at the chime, stop at the alert)."""
+        return self.simple_share_now * self.delay_s
+
+    def on_simple_reaction(self, delay_s: float, choice_s: float) -> None:
+        """A measured simple reaction (a chime heard to the turn stopping) after a choice one of ``choice_s``."""
+        if math.isfinite(delay_s) and 0.15 <= delay_s <= self.max_s and choice_s >= self.min_s:
+            self._stops.append(min(1.5, max(0.3, delay_s / choice_s)))
 
     def on_rotation(self, peak_dps: float) -> None:
         """The peak rate (deg/s) of a turn on the spot the user just made."""

@@ -159,6 +159,31 @@ class RouteGeometry:
         f = (s_m - self.cum_m[i]) / seg
         return (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]))
 
+    def bend_at(self, index: int, span_m: float) -> float:
+        """The turn a walker makes at waypoint ``index``, seen over ``span_m`` either side (> 0 right).
+
+        A grid planner's route steps round cell corners in short zig-zags; what a person turns by
+        is the change between the way in (from ``span_m`` before the waypoint) and the way out
+        (to ``span_m`` after it), not each 0.1 m leg's angle. 0 at the start and the goal.
+        """
+        if index <= 0 or index >= self.last_index:
+            return 0.0
+        s = self.cum_m[index]
+        px, py = self.points[index]
+        ax, ay = self.point_at(s - span_m)
+        bx, by = self.point_at(s + span_m)
+        if math.hypot(px - ax, py - ay) < 1e-6 or math.hypot(bx - px, by - py) < 1e-6:
+            return 0.0
+        return wrap180(bearing_deg(bx - px, by - py) - bearing_deg(px - ax, py - ay))
+
+    def bearing_out(self, index: int, span_m: float) -> float:
+        """The way out of waypoint ``index``: the bearing to the route point ``span_m`` after it."""
+        px, py = self.points[index]
+        bx, by = self.point_at(self.cum_m[index] + span_m)
+        if math.hypot(bx - px, by - py) < 1e-6:
+            return self.leg_bearing(max(1, index))
+        return bearing_deg(bx - px, by - py)
+
     def index_after(self, s_m: float) -> int:
         """The first waypoint strictly ahead of arc length ``s_m`` (the goal once on the last leg)."""
         if len(self.points) == 1:

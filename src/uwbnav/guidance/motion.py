@@ -1,0 +1,150 @@
+"""What the sensors say about the user's body: where, which way, how fast, standing or not.
+
+Kept across trips (the device is worn all day); the guide asks it questions and never keeps its
+own copies. Speeds come from the valid fixes over a short baseline (fix noise over 0.1 s reads
+as ~1 m/s, over 0.6 s as ~0.1–0.2 m/s); the turn rate from the heading, smoothed with a short
+time constant; where a standing user stands from the mean of their fixes since they stopped
+(:class:`~uwbnav.guidance.stand_point.StandPoint`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+from uwbnav.frames import wrap180, wrap360
+from uwbnav.guidance.stand_point import StandPoint
+
+#: heading samples further apart than this do not give a turn rate
+RATE_GAP_S = 0.5
+#: the turn rate is smoothed with this time constant
+RATE_TAU_S = 0.25
+#: speed is measured over this much fix history
+SPEED_BASELINE_S = 0.6
+#: slower than this over the baseline: standing (fix noise alone reads 0.1–0.2 m/s)
+STANDING_MPS = 0.2
+#: faster than this: walking (the slowest walkers do 0.3 m/s; standing fix noise reads 0.1–0.25)
+WALKING_MPS = 0.28
+#: turning faster than this: the user is turning (head sway stays below)
+TURNING_DPS = 15.0
+#: a standing position needs this many fixes before it replaces the last fix
+STAND_MIN_FIXES = 3
+#: walking also means having got somewhere: this far over :data:`MOVE_BASELINE_S` (fix noise
+#: scatters ~0.1 m, a slow walker covers 0.35 m)
+MOVED_M = 0.25
+MOVE_BASELINE_S = 1.2
+
+
+class Motion:
+    """The user's measured pose and motion, from valid fixes and map headings."""
+
+    def __init__(self) -> None:
+        self.pos: tuple[float, float] | None = None
+        self.pos_t: float | None = None  # last valid fix
+        self.fix_t: float | None = None  # last fix of any quality
+        self.heading: float | None = None
+        self.heading_t: float | None = None
+        self.rate_dps = 0.0
+        self.valid_run = 0
+        self.still_since: float | None = None  # heading steady since
+        self._hist: deque[tuple[float, float, float]] = deque()
+        self._headings: deque[tuple[float, float]] = deque()  # (t, unwrapped bearing) of the last second
+        self._stand = StandPoint()
+
+    def on_fix(self, t: float, x: float, y: float) -> None:
+        """A valid fix."""
+        self.fix_t = t
+        self.pos, self.pos_t = (x, y), t
+        self._hist.append((t, x, y))
+        while self._hist and t - self._hist[0][0] > MOVE_BASELINE_S:
+            self._hist.popleft()
+        self.valid_run += 1
+        if self.speed_mps < WALKING_MPS:
+            self._stand.add(t, x, y)
+        else:
+            self._stand.reset()
+
+    def on_bad_fix(self, t: float) -> None:
+        """A fix that must not steer (invalid, or its error too large)."""
+        self.fix_t = t
+        self.valid_run = 0
+
+    def on_heading(self, t: float, bearing_deg: float) -> None:
+        """A map bearing."""
+        b = wrap360(bearing_deg)
+        if self.heading is not None and self.heading_t is not None:
+            dt = t - self.heading_t
+            if 0.0 < dt <= RATE_GAP_S:
+                inst = wrap180(b - self.heading) / dt
+                alpha = 1.0 - math.exp(-dt / RATE_TAU_S)
+                self.rate_dps += alpha * (inst - self.rate_dps)
+            elif dt > RATE_GAP_S:
+                self.rate_dps = 0.0
+        unwrapped = b if not self._headings else self._headings[-1][1] + wrap180(b - self._headings[-1][1])
+        self._headings.append((t, unwrapped))
+        while self._headings and t - self._headings[0][0] > 1.0:
+            self._headings.popleft()
+        self.heading, self.heading_t = b, t
+        if abs(self.rate_dps) > TURNING_DPS:
+            self.still_since = None
+        elif self.still_since is None:
+            self.still_since = t
+
+    def rate_over_dps(self, window_s: float) -> float:
+        """Turn rate over the last ``window_s`` of headings (less lag than the smoothed rate)."""
+        h = self._headings
+        if len(h) < 2:
+            return 0.0
+        t1, b1 = h[-1]
+        i = len(h) - 1
+        while i > 0 and t1 - h[i - 1][0] <= window_s:
+            i -= 1
+        t0, b0 = h[i]
+        return (b1 - b0) / (t1 - t0) if t1 - t0 > 1e-6 else 0.0
+
+    @property
+    def speed_mps(self) -> float:
+        """Speed over the last :data:`SPEED_BASELINE_S` of valid fixes."""
+        h = self._hist
+        if len(h) < 2:
+            return 0.0
+        t1, x1, y1 = h[-1]
+        i = len(h) - 1
+        while i > 0 and t1 - h[i - 1][0] <= SPEED_BASELINE_S:
+            i -= 1
+        t0, x0, y0 = h[i]
+        if t1 - t0 < 0.3:
+            return 0.0
+        return min(2.5, math.hypot(x1 - x0, y1 - y0) / (t1 - t0))
+
+    @property
+    def walking(self) -> bool:
+        """The feet move: fast enough now, and got somewhere over the last second or so."""
+        if self.speed_mps < WALKING_MPS or len(self._hist) < 2:
+            return False
+        (_, x0, y0), (_, x1, y1) = self._hist[0], self._hist[-1]
+        return math.hypot(x1 - x0, y1 - y0) >= MOVED_M
+
+    def turning(self) -> bool:
+        """The heading moves."""
+        return abs(self.rate_dps) > TURNING_DPS
+
+    def still_for(self, t: float) -> float:
+        """Seconds the heading has been steady (0 while turning)."""
+        return 0.0 if self.still_since is None else max(0.0, t - self.still_since)
+
+    @property
+    def stand_xy(self) -> tuple[float, float] | None:
+        """Where a standing user stands: the mean of their fixes since they stopped."""
+        mean = self._stand.xy
+        if mean is not None and self._stand.count >= STAND_MIN_FIXES:
+            return mean
+        return self.pos
+
+    def pos_fresh(self, t: float, within_s: float) -> bool:
+        """A valid fix in the last ``within_s``."""
+        return self.pos_t is not None and t - self.pos_t <= within_s
+
+    def heading_fresh(self, t: float, within_s: float) -> bool:
+        """A heading in the last ``within_s``."""
+        return self.heading_t is not None and t - self.heading_t <= within_s
