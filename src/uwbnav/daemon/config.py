@@ -89,6 +89,7 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         _k("calibration", "path", "", "", "per-anchor range offsets from `uwbnav calibrate`; empty: none"),
         _k("tag_height_m", "float", 0.0, "m", "height of the tag above the floor for 2-D solves (coplanar anchors); 0: estimated below the anchor plane from the ranges", min=0.0, max=3.0),
         _k("method", "str", "filter", "", "positioning method", choices=("filter", "robust", "ls")),
+        _k("anchor_select", "str", "map", "", "map: tell the bridge which anchors to range with (nearby, in line of sight on the map; docs/positioning.md; firmware without the option ignores it); bridge: leave the choice to the tag firmware (DWM1001 PANS always chooses itself)", choices=("map", "bridge")),
         _k("spi_bus", "int", 0, "", "spi: bus of the DWM1000 probe", min=0, max=6),
         _k("spi_device", "int", 0, "", "spi: chip select", min=0, max=3),
         _k("replay_path", "path", "", "", "replay: the range or session log to play"),

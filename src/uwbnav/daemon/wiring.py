@@ -79,11 +79,14 @@ def build_navigator(cfg: Config, *, navmap: Any = None, catalog: Any = None) -> 
     kw: dict[str, Any] = {}
     if "positioning" in cfg.params:
         kw["params"] = cfg.params["positioning"]
+    from uwbnav.positioning.mapfit import free_space_for_map
+
     positioner = Positioner(
         anchors,
         method=cfg.uwb.method,
         tag_height_m=cfg.uwb.tag_height_m or None,
         calibration=calibration,
+        free_space=free_space_for_map(navmap),  # fixes respect the map (docs/positioning.md)
         **kw,
     )
     pkw = {"params": cfg.params["planning"]} if "planning" in cfg.params else {}

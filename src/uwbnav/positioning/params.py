@@ -139,5 +139,78 @@ class PositioningParams:
         "faster apparent motion than a walking person is a jump, not a walk.",
     )
 
+    wall_bias_m_per_m: float = tunable(
+        0.5,
+        "m/m",
+        0.0,
+        5.0,
+        "map-aware NLOS: a range through a wall reads long by about this much per metre of wall the "
+        "floor plan puts on the link (excess delay in the material, (√εr − 1) ≈ 0.5–1.4 for plaster to "
+        "concrete, plus a late first path); subtracted from such ranges.",
+    )
+    wall_bias_max_m: float = tunable(
+        0.25,
+        "m",
+        0.0,
+        3.0,
+        "cap of that expected wall bias: beyond it the first path is gone and the error is a reflection.",
+    )
+    wall_sigma_m: float = tunable(
+        0.3,
+        "m",
+        0.0,
+        2.0,
+        "extra range noise (1σ) of a link the floor plan says crosses 0.5 m of wall or more (less in "
+        "proportion): the wall bias varies with the angle, the material and whether the first path "
+        "survives at all.",
+    )
+    max_map_correction_m: float = tunable(
+        0.3,
+        "m",
+        0.05,
+        5.0,
+        "a filter estimate that had to be moved further than this (or 2× its error estimate) out of a "
+        "wall or off-map space is not valid until the ranges agree with the map again.",
+    )
+    select_count: int = tunable(
+        4,
+        "",
+        3,
+        8,
+        'anchors to ask the bridge for (uwb.anchor_select = "map"): DW1000Ranging tracks at most 4.',
+    )
+    select_radius_m: float = tunable(
+        30.0,
+        "m",
+        3.0,
+        200.0,
+        "anchors further than this from the estimate are never asked for (the link budget of a DW1000 "
+        "at 110 kb/s reaches ~30–40 m in line of sight, much less through walls).",
+    )
+    select_wall_db: float = tunable(
+        5.0,
+        "dB",
+        0.0,
+        60.0,
+        "anchor choice: expected signal loss of one wall on the plan (plasterboard ~3–5 dB at 6.5 GHz, "
+        "brick ~10): anchors are ranked by 20·log10(distance) plus this per wall.",
+    )
+    select_max_loss_db: float = tunable(
+        42.0,
+        "dB",
+        0.0,
+        100.0,
+        "anchor choice: anchors whose expected loss beyond 1 m exceeds this are not asked for (a DW1000 "
+        "at 110 kb/s has ~40 dB of margin beyond 1 m; 2 dB more, since one that does not answer is benched).",
+    )
+    select_retry_s: float = tunable(
+        3.0,
+        "s",
+        0.5,
+        60.0,
+        "an anchor asked for but not heard within this long is left out of the choice for 10× as long "
+        "(the plan said it was in reach; the radio says it is not).",
+    )
+
     def __post_init__(self) -> None:
         check_bounds(self, "positioning")

@@ -12,13 +12,19 @@ Three methods:
 ``update`` never raises on bad data: NaN, negative or absurd ranges, unknown anchors and
 out-of-order times are skipped and counted in ``stats``. A fix not trustworthy for guidance
 has ``valid=False`` and says why in ``note``.
+
+Given the floor plan (``free_space``, a :class:`~uwbnav.positioning.mapfit.FreeSpace`), every
+fix is kept out of walls and off-map space, and a range over a link the plan says crosses a
+wall is de-biased and down-weighted (docs/positioning.md, "Map-aware positioning").
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import deque
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -27,8 +33,9 @@ from uwbnav.positioning.anchors import Anchor, anchor_array
 from uwbnav.positioning.calibration import Calibration
 from uwbnav.positioning.ekf import RangeEKF
 from uwbnav.positioning.eq7 import needs_planar, solve_eq7
+from uwbnav.positioning.mapfit import FreeSpace
 from uwbnav.positioning.params import PositioningParams
-from uwbnav.positioning.quality import geometric_error_m, sigma_factor
+from uwbnav.positioning.quality import geometric_error_m, sigma_factor, weighted_error_m
 from uwbnav.positioning.robust import solve_robust
 from uwbnav.positioning.solution import Solution
 from uwbnav.records import Fix, Range
@@ -44,6 +51,28 @@ _ALIVE_ROUNDS = 3
 #: Weight of a new epoch in the running common-offset estimate (robust mode, uncalibrated).
 _OFFSET_EMA = 0.1
 
+#: Wall length on a link at which ``wall_sigma_m`` applies in full (two walls, or one grazed).
+_FULL_WALL_M = 0.5
+#: A wall link's spread below its expected bias, as a share of ``wall_sigma_m`` (above: 2 − it).
+_SHORT_SHARE = 0.6
+
+
+@dataclass(frozen=True, slots=True)
+class AnchorHealth:
+    """What the positioner knows about one anchor now (for the status page and the journal).
+
+    ``last_heard_t``: time of its latest range (None: never); ``last_used_t``: of its latest range
+    the filter applied; ``in_use``: it counts towards the current fix (applied within
+    ``anchor_stale_s``); ``wall_m``: metres of wall the floor plan puts between the current
+    estimate and it (None without a map or an estimate).
+    """
+
+    id: str
+    last_heard_t: float | None
+    last_used_t: float | None
+    in_use: bool
+    wall_m: float | None = None
+
 
 class Positioner:
     """Turns a stream of ranges into fixes. See the module docstring for the methods."""
@@ -56,6 +85,7 @@ class Positioner:
         tag_height_m: float | None = None,
         calibration: Calibration | None = None,
         params: PositioningParams = PositioningParams(),  # noqa: B008 (frozen, so sharing is safe)
+        free_space: FreeSpace | None = None,
     ) -> None:
         if method not in METHODS:
             raise AnchorError(f"unknown positioning method {method!r}; choose from {', '.join(METHODS)}")
@@ -71,8 +101,10 @@ class Positioner:
         self._by_id = {a.id: a for a in self.anchors}
         self._xyz = {a.id: np.array(a.xyz) for a in self.anchors}
         self.planar = needs_planar(self.anchors) or tag_height_m is not None
+        self.free_space = free_space
         self.stats: dict[str, int] = {}
         self.last_ranges: dict[str, Range] = {}
+        self.last_fix: Fix | None = None
         self.reset()
 
     # ---- public ------------------------------------------------------------------------------
@@ -92,10 +124,18 @@ class Positioner:
         self._heard_at: dict[str, int] = {}
         self._applied_t: dict[str, float] = {}
         self._last_applied_t = -math.inf
-        self._outcomes: deque[bool] = deque(maxlen=3 * len(self.anchors))  # True = gated
-        self._innov: deque[float] = deque(maxlen=2 * len(self.anchors))
+        # One "round" = one range from each anchor the source ranges with: all of them with a few
+        # anchors, the bridge's short device list (DW1000Ranging: 4) with many.
+        self._round = min(len(self.anchors), max(self.params.select_count, 4))
+        self._outcomes: deque[bool] = deque(maxlen=3 * self._round)  # True = gated
+        self._innov: deque[float] = deque(maxlen=2 * self._round)
         self._gated_run: set[str] = set()  # anchors gated since the last applied range
         self._z_est: float | None = self.tag_height_m
+        self._prev_xy: tuple[float, float] | None = None  # last constrained estimate
+        self._link_sigma: dict[str, float] = {}  # range noise (1σ) last used per anchor
+        self._map_moved_m = 0.0  # how far the map constraint moved the latest estimate
+        self._asked_since: dict[str, float] = {}  # anchor -> since when it is asked for, unheard
+        self._benched_until: dict[str, float] = {}  # anchor -> not asked for until then
         # The common offset is a property of the radios, not of the track: it survives restarts.
         self._offset_carry: tuple[float, float, float] | None = None  # (t, offset, sigma)
         self.last_ranges = {}
@@ -114,6 +154,108 @@ class Positioner:
             # Degenerate numbers (e.g. the tag exactly on an anchor): skip, count, carry on.
             self._count("solver_failed")
             return None
+
+    def set_free_space(self, free_space: FreeSpace | None) -> None:
+        """Use another floor plan (the map was reloaded); the track itself is kept."""
+        self.free_space = free_space
+        self._prev_xy = None
+
+    def position_good(self, t: float) -> bool:
+        """True while guidance can rely on the position: the latest fix is valid and recent.
+
+        An anchor going quiet while this stays True is the caregiver's business (status page,
+        journal), not the wearer's.
+        """
+        f = self.last_fix
+        return f is not None and f.valid and t - f.t <= self.params.anchor_stale_s
+
+    def anchor_health(self, t: float) -> dict[str, AnchorHealth]:
+        """Per anchor, at time ``t``: when it was last heard and used, and whether it is in use."""
+        p = self.params
+        pos = self._estimate_xy()
+        out: dict[str, AnchorHealth] = {}
+        fix_anchors = set(self.last_fix.anchors) if self.last_fix is not None else set()
+        for a in self.anchors:
+            heard = self.last_ranges.get(a.id)
+            used = self._applied_t.get(a.id) if self.method == "filter" else None
+            if self.method != "filter" and a.id in fix_anchors and self.last_fix is not None:
+                used = self.last_fix.t
+            in_use = used is not None and t - used <= p.anchor_stale_s
+            wall = None
+            if self.free_space is not None and pos is not None:
+                wall = self.free_space.wall_m(pos, a.id, (a.x_m, a.y_m))
+            out[a.id] = AnchorHealth(a.id, None if heard is None else float(heard.t), used, in_use, wall)
+        return out
+
+    def preferred_anchors(self, k: int | None = None) -> tuple[str, ...]:
+        """The anchors the bridge should range with now (best first), for ``uwb.anchor_select``.
+
+        From the current estimate, each anchor's expected signal loss is ``20·log10(distance)``
+        plus ``select_wall_db`` per wall the floor plan puts on the link; anchors beyond
+        ``select_radius_m`` or ``select_max_loss_db``, and anchors recently asked for but not
+        heard (``select_retry_s``), are left out. Of the ``k + 2`` strongest, the ``k`` with the
+        smallest expected position error win: per-link noise from the plan (a link through
+        walls counts for less), so three line-of-sight anchors on one line of a corridor lose
+        to two of them plus one through a wall to the side. Without an estimate: every anchor.
+        """
+        p = self.params
+        k = p.select_count if k is None else k
+        pos = self._estimate_xy()
+        now = self._t_last if self._t_last is not None else 0.0
+        if pos is None:
+            return tuple(a.id for a in self.anchors)
+        scored = []
+        for a in self.anchors:
+            d = math.hypot(a.x_m - pos[0], a.y_m - pos[1])
+            if d > p.select_radius_m or self._benched_until.get(a.id, -math.inf) > now:
+                continue
+            wall, walls = (0.0, 0)
+            if self.free_space is not None:
+                wall, walls = self.free_space.link(pos, a.id, (a.x_m, a.y_m))
+            loss = 20.0 * math.log10(max(d, 1.0)) + p.select_wall_db * walls
+            if loss > p.select_max_loss_db:
+                continue
+            sigma = math.hypot(p.range_sigma_m, p.wall_sigma_m * min(1.0, wall / _FULL_WALL_M))
+            scored.append((loss, sigma, a))
+        scored.sort(key=lambda v: v[0])
+        if len(scored) <= k:
+            chosen = tuple(a.id for _, _, a in scored)
+        else:
+            pool = scored[: k + 2]
+            best: tuple[float, tuple[str, ...]] | None = None
+            here = np.array([pos[0], pos[1], self._z_est if self._z_est is not None else 0.0])
+            for combo in itertools.combinations(pool, k):
+                xyz = anchor_array([a for _, _, a in combo])
+                sig = np.array([s for _, s, _ in combo])
+                err = weighted_error_m(xyz, here, sig, planar=True)
+                if best is None or err < best[0]:
+                    best = (err, tuple(a.id for _, _, a in combo))
+            assert best is not None
+            chosen = best[1] if math.isfinite(best[0]) else tuple(a.id for _, _, a in pool[:k])
+        self._note_asked(chosen, now)
+        return chosen
+
+    def _note_asked(self, chosen: tuple[str, ...], now: float) -> None:
+        """Bench anchors asked for ``select_retry_s`` without a single range back."""
+        p = self.params
+        for a in list(self._asked_since):
+            if a not in chosen:
+                del self._asked_since[a]
+        for a in chosen:
+            since = self._asked_since.setdefault(a, now)
+            heard = self.last_ranges.get(a)
+            if heard is not None and heard.t >= since:
+                self._asked_since[a] = now  # it answers: restart its clock
+            elif now - since > p.select_retry_s:
+                self._benched_until[a] = now + 10.0 * p.select_retry_s
+                del self._asked_since[a]
+
+    def _estimate_xy(self) -> tuple[float, float] | None:
+        if self._ekf is not None:
+            pos = self._ekf.position
+            return (float(pos[0]), float(pos[1]))
+        f = self.last_fix
+        return None if f is None else (f.x_m, f.y_m)
 
     # ---- input checks ------------------------------------------------------------------------
     def _count(self, key: str) -> None:
@@ -210,6 +352,16 @@ class Positioner:
         p = self.params
         notes = [sol.note] if sol.note else []
         valid = True
+        if self.free_space is not None:
+            x, y, moved = self.free_space.constrain(sol.x_m, sol.y_m)
+            if moved > 0.0:
+                notes.append(f"moved {moved:.2f} m out of a wall or off-map space")
+                if moved > max(p.max_map_correction_m, 2.0 * sol.error_m):
+                    valid = False
+                sol = Solution(
+                    x, y, sol.z_m, sol.anchors, sol.residual_m, sol.planar, sol.error_m,
+                    sol.offset_m, sol.rejected, sol.note, sol.ambiguous,
+                )  # fmt: skip
         if sol.residual_m > p.max_residual_m:
             valid = False
             notes.append(f"ranges disagree (residual {sol.residual_m:.2f} m)")
@@ -242,6 +394,7 @@ class Positioner:
     def _remember(self, fix: Fix) -> Fix:
         """Keep the fix as the previous one (and as the last valid one when it is)."""
         self._prev_fix = fix
+        self.last_fix = fix
         if fix.valid:
             self._last_valid = fix
         return fix
@@ -276,8 +429,14 @@ class Positioner:
                 return None
             return self._filter_fix(t, "filter started from a robust fix")
         ekf.predict_to(t)
-        var = (p.range_sigma_m * factor) ** 2
+        range_m, var, var_long = self._link_model(anchor, ekf.position, range_m, factor)
         y, s = ekf.innovation(self._xyz[anchor], range_m, var)
+        if y > 0.0 and var_long > var:
+            # A range through a wall errs long far more than short (a late or missing first
+            # path): a long reading is believed less than a short one, a skewed likelihood in
+            # two Gaussian halves.
+            var = var_long
+            y, s = ekf.innovation(self._xyz[anchor], range_m, var)
         if abs(y) > max(p.gate_sigma * math.sqrt(s), p.gate_floor_m):
             self._count("gated")
             self._outcomes.append(True)
@@ -297,7 +456,56 @@ class Positioner:
             self._applied_t[anchor] = t
             self._last_applied_t = t
             self._innov.append(y)
+        self._apply_map(ekf)
         return self._filter_fix(t, "")
+
+    def _link_model(
+        self, anchor: str, pos: np.ndarray, range_m: float, factor: float
+    ) -> tuple[float, float, float]:
+        """(range, variance, variance of a long reading) of one range, from the floor plan.
+
+        A link through a wall reads long (excess delay in the material, a late first path):
+        the expected bias is subtracted and the variance raised, so the filter neither drifts
+        away from the wall side nor trusts such a range like a line-of-sight one. The error
+        is skewed (rarely short, often much too long), so a reading longer than predicted gets
+        twice the spread of a short one.
+        """
+        p = self.params
+        sigma = p.range_sigma_m * factor
+        var = var_long = sigma**2
+        if self.free_space is not None:
+            a = self._by_id[anchor]
+            wall = self.free_space.wall_m((float(pos[0]), float(pos[1])), anchor, (a.x_m, a.y_m))
+            if wall > 0.0:
+                range_m -= min(p.wall_bias_m_per_m * wall, p.wall_bias_max_m)
+                w = p.wall_sigma_m * min(1.0, wall / _FULL_WALL_M)
+                var += (w * _SHORT_SHARE) ** 2
+                var_long += (w * (2.0 - _SHORT_SHARE)) ** 2
+        self._link_sigma[anchor] = math.sqrt((var + var_long) / 2.0)
+        return range_m, var, var_long
+
+    def _apply_map(self, ekf: RangeEKF) -> None:
+        """Keep the filter's estimate out of walls and off-map space (the map constraint)."""
+        self._map_moved_m = 0.0
+        fs = self.free_space
+        if fs is None:
+            return
+        x = ekf.kf.x
+        px, py = float(x[0, 0]), float(x[1, 0])
+        nx, ny, moved = fs.constrain(px, py, self._prev_xy)
+        if moved > 0.0:
+            # Projection of the mean onto the constraint (Simon & Chia's estimate projection);
+            # the velocity into the wall goes too, or the next prediction walks back into it.
+            k = ekf.k
+            d = np.array([nx - px, ny - py]) / moved
+            v = x[k : k + 2, 0]
+            into = float(v @ d)
+            if into < 0.0:
+                x[k : k + 2, 0] = v - into * d
+            x[0, 0], x[1, 0] = nx, ny
+            self._count("map_corrected")
+        self._map_moved_m = moved
+        self._prev_xy = (nx, ny)
 
     def _fresh(self, t: float) -> dict[str, tuple[float, float, float]]:
         window = max(self.params.epoch_window_s, 0.5)
@@ -307,7 +515,9 @@ class Positioner:
         """A robust fix from the latest range of every anchor when it proves the track wrong."""
         p = self.params
         fresh = self._fresh(t)
-        if len(fresh) < len(self.anchors):
+        # Every anchor the source is ranging with now (with many anchors the bridge tracks only a
+        # few, so "every configured anchor" would never be fresh at once).
+        if len(fresh) < 3 or any(a not in fresh for a in self._alive_ids()):
             return None
         if len(fresh) < 4 and not set(fresh) <= self._gated_run:
             # Three anchors cannot name an NLOS range, so one long range could make a wrong fix
@@ -315,15 +525,7 @@ class Positioner:
             # reflection affects one link, a wrong track all of them) is the track the suspect.
             return None
         off_prior, off_sigma = ekf.offset_m, self._offset_prior(t)[1]
-        sol = solve_robust(
-            self.anchors,
-            {a: v[1] for a, v in fresh.items()},
-            tag_height_m=self.tag_height_m,
-            sigma_m=p.range_sigma_m,
-            gate_m=p.nlos_gate_m,
-            offset_prior_m=off_prior,
-            offset_sigma_m=off_sigma,
-        )
+        sol = self._robust({a: v[1] for a, v in fresh.items()}, off_prior, off_sigma)
         if sol.ambiguous or sol.residual_m > p.max_residual_m / 2 or not sol.error_m <= p.max_error_m:
             return None
         pos = ekf.position
@@ -331,6 +533,42 @@ class Positioner:
         if dist <= max(p.gate_sigma * ekf.horizontal_sigma_m, p.nlos_gate_m) + sol.error_m:
             return None
         return sol
+
+    def _alive_ids(self) -> list[str]:
+        """Anchors heard within the last few rounds of ranges: the ones the source ranges with now."""
+        alive_after = self._n_ranges - _ALIVE_ROUNDS * self._round
+        return [a.id for a in self.anchors if self._heard_at.get(a.id, -1) >= alive_after]
+
+    def _robust(self, ranges: dict[str, float], off_prior: float, off_sigma: float) -> Solution:
+        """The robust fix of the filter's (re)starts; with a floor plan, wall links de-biased.
+
+        Two passes when a map is known: the first fix says which links cross walls, the second
+        solves with their expected wall bias removed (it cannot be known before a position is).
+        """
+        p = self.params
+
+        def solve(rs: dict[str, float]) -> Solution:
+            return solve_robust(
+                self.anchors,
+                rs,
+                tag_height_m=self.tag_height_m,
+                sigma_m=p.range_sigma_m,
+                gate_m=p.nlos_gate_m,
+                offset_prior_m=off_prior,
+                offset_sigma_m=off_sigma,
+            )
+
+        sol = solve(ranges)
+        fs = self.free_space
+        if fs is None or sol.ambiguous:
+            return sol
+        x, y, _ = fs.constrain(sol.x_m, sol.y_m)
+        fixed = {}
+        for a, r in ranges.items():
+            an = self._by_id[a]
+            wall = fs.wall_m((x, y), a, (an.x_m, an.y_m))
+            fixed[a] = r - min(p.wall_bias_m_per_m * wall, p.wall_bias_max_m)
+        return solve(fixed) if fixed != ranges else sol
 
     def _drop_track(self) -> None:
         ekf = self._ekf
@@ -355,22 +593,11 @@ class Positioner:
         # Wait for every live anchor while they are still arriving: with all of them the robust
         # fix can reject an NLOS range; with three it cannot. An anchor not heard for a while
         # (dead, out of reach) is not waited for, or a bursty source would never start a track.
-        alive_after = self._n_ranges - _ALIVE_ROUNDS * len(self.anchors)
-        waiting = [
-            a.id for a in self.anchors if a.id not in fresh and self._heard_at.get(a.id, -1) >= alive_after
-        ]
+        waiting = [a for a in self._alive_ids() if a not in fresh]
         if waiting and t - min(v[0] for v in fresh.values()) < p.epoch_window_s:
             return None
         off_prior, off_sigma = self._offset_prior(t)
-        sol = solve_robust(
-            self.anchors,
-            {a: v[1] for a, v in fresh.items()},
-            tag_height_m=self.tag_height_m,
-            sigma_m=p.range_sigma_m,
-            gate_m=p.nlos_gate_m,
-            offset_prior_m=off_prior,
-            offset_sigma_m=off_sigma,
-        )
+        sol = self._robust({a: v[1] for a, v in fresh.items()}, off_prior, off_sigma)
         if sol.ambiguous or sol.residual_m > p.max_residual_m or not sol.error_m <= p.max_error_m:
             # Do not start a track from an inconsistent epoch; the next range brings another.
             self._count("init_rejected")
@@ -401,6 +628,8 @@ class Positioner:
         self._innov.clear()
         self._gated_run.clear()
         self._innov.append(sol.residual_m)
+        self._prev_xy = None  # a restart may put the tag anywhere: project, do not stop at walls
+        self._apply_map(ekf)
         return ekf
 
     def _filter_fix(self, t: float, note: str) -> Fix:
@@ -415,12 +644,9 @@ class Positioner:
             # path), so the filter's covariance shrinks below what the ranges support. Never
             # claim better than one epoch of these anchors gives at this point: σ·HDOP, which also
             # grows honestly far outside the anchor hull.
-            geo = geometric_error_m(
-                anchor_array([self._by_id[a] for a in fresh]),
-                pos,
-                planar=self.planar,
-                sigma_m=p.range_sigma_m,
-                residual_rms_m=0.0,
+            sig = np.array([max(self._link_sigma.get(a, p.range_sigma_m), p.range_sigma_m) for a in fresh])
+            geo = weighted_error_m(
+                anchor_array([self._by_id[a] for a in fresh]), pos, sig, planar=self.planar
             )
             err = max(err, geo)
         notes = [note] if note else []
@@ -431,7 +657,10 @@ class Positioner:
         if not err <= p.max_error_m:
             valid = False
             notes.append(f"uncertain position (error {err:.2f} m)")
-        if sum(self._outcomes) > p.gated_fraction_max * max(len(self._outcomes), len(self.anchors)):
+        if self._map_moved_m > max(p.max_map_correction_m, 2.0 * err):
+            valid = False
+            notes.append(f"ranges put the tag {self._map_moved_m:.2f} m into a wall or off the map")
+        if sum(self._outcomes) > p.gated_fraction_max * max(len(self._outcomes), self._round):
             valid = False
             notes.append("recent ranges disagree with the track")
         if self.planar and self.tag_height_m is None:

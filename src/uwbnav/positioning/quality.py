@@ -38,6 +38,24 @@ def geometric_error_m(
     return math.sqrt(var) * sigma if var >= 0 else math.inf
 
 
+def weighted_error_m(anchors_xyz: np.ndarray, p: np.ndarray, sigmas_m: np.ndarray, *, planar: bool) -> float:
+    """1σ horizontal error of a fix at ``p`` from ranges with per-anchor noise ``sigmas_m``.
+
+    The weighted form of σ·HDOP: a link through a wall (larger σ) counts for less, so a fix
+    that leans on such links says so. ``inf`` when the geometry leaves the position open.
+    """
+    k = 2 if planar else 3
+    diff = p - anchors_xyz
+    dist = np.maximum(np.linalg.norm(diff, axis=1), 1e-6)
+    j = diff[:, :k] / (dist * np.maximum(sigmas_m, 1e-6))[:, None]
+    try:
+        cov = np.linalg.inv(j.T @ j)
+    except np.linalg.LinAlgError:
+        return math.inf
+    var = float(cov[0, 0] + cov[1, 1])
+    return math.sqrt(var) if var >= 0 else math.inf
+
+
 def sigma_factor(rng: Range) -> float:
     """Range-noise multiplier from the RX/first-path power gap (1 when the source gives none)."""
     if rng.rssi_dbm is None or rng.fp_power_dbm is None:

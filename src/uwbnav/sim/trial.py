@@ -347,6 +347,8 @@ def run_trial(spec: TrialSpec, *, timeout_s: float | None = None) -> TrialResult
         world = SimWorld(world_occ, anchors, walker, params, radio_rng=rng_radio, imu_rng=rng_imu)
         if spec.calibrated:
             nav.positioner.calibration = _install_calibration(world, nav.navmap, tag_height_m, rng_survey)
+        if getattr(cfg.uwb, "anchor_select", "bridge") == "map":  # the bridge option (docs/positioning.md)
+            world.anchor_request = lambda: nav.positioner.preferred_anchors()
         limit = timeout_s if timeout_s is not None else TIMEOUT_BASE_S + TIMEOUT_PER_M_S * optimal_m
         change: _MapChangePlan | None = None
         if spec.map_update == "during" and moved is not None:

@@ -13,7 +13,7 @@ live daemon) feeds the records to the navigator and hands what the navigator say
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,6 +23,10 @@ from uwbnav.sim.collision import Occupancy, body_collides
 from uwbnav.sim.imu import Imu, ImuParams
 from uwbnav.sim.radio import Radio, RadioParams, SimAnchor
 from uwbnav.sim.walker import Walker, WalkerParams
+
+#: The host sends the bridge its anchor list at most this often (a short serial line; the
+#: estimate moves a few cm in between).
+ANCHOR_REQUEST_S = 0.25
 
 #: Physics step. 20 ms moves a fast walker 2 cm, a fifth of a map cell, so no collision with a
 #: single cell is stepped over, and turns at 70°/s advance 1.4° a step.
@@ -81,6 +85,10 @@ class SimWorld:
             (t0, walker.x_m, walker.y_m, walker.bearing_deg)
         ]
         self.heard: list[Say] = []
+        #: The daemon's anchor choice for the bridge (``uwb.anchor_select = "map"``): called
+        #: before exchanges, at most every :data:`ANCHOR_REQUEST_S`; None = the firmware chooses.
+        self.anchor_request: Callable[[], Sequence[str]] | None = None
+        self._next_request_t = -math.inf
 
     @property
     def tag_xyz(self) -> tuple[float, float, float]:
@@ -124,6 +132,9 @@ class SimWorld:
             if min(t_r, t_h) > t_until:
                 break
             if t_r <= t_h:
+                if self.anchor_request is not None and t_r >= self._next_request_t:
+                    self._next_request_t = t_r + ANCHOR_REQUEST_S
+                    self.radio.request(self.anchor_request())
                 r: Range | None = self.radio.measure(self.tag_xyz, self.walker.bearing_deg)
                 if r is not None:
                     recs.append(r)
