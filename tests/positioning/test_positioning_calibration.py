@@ -13,11 +13,15 @@ OFFSETS = {"A1": 0.12, "A2": 0.25, "A3": 0.18, "A4": 0.05}
 def test_calibrate_recovers_per_anchor_offsets_and_roundtrips(tmp_path):
     ranges = [r for k in range(30) for r in epoch(SQUARE, 0.1 * k, 2.0, 3.0, H, extra=OFFSETS)]
     cal = calibrate(SQUARE, ranges, (2.0, 3.0, H))
-    assert cal.offsets_m == pytest.approx(OFFSETS, abs=1e-6)
+    assert cal.meta["measured_m"] == pytest.approx(OFFSETS, abs=1e-4)
+    # One pose: only the common part is stored (it cannot be told from body shadowing).
+    common = sum(OFFSETS.values()) / 4
+    assert cal.offsets_m == pytest.approx({k: common for k in OFFSETS}, abs=1e-6)
+    assert cal.meta["expected_gain"] == 0.0
     path = tmp_path / "calib.json"
     cal.save(path)
     again = load_calibration(path)
-    assert again.offsets_m == pytest.approx(OFFSETS, abs=1e-4)
+    assert again.offsets_m == pytest.approx(cal.offsets_m, abs=1e-4)
     assert json.loads(path.read_text())["at"] == [2.0, 3.0, H]
 
 
@@ -51,3 +55,20 @@ def test_bad_calibration_files_name_file_and_key(tmp_path, text, needle):
     with pytest.raises(CalibrationError) as e:
         load_calibration(p)
     assert needle in str(e.value) and "calib.json" in str(e.value)
+
+
+def test_several_poses_calibrate_each_anchor_shrunk_by_what_the_data_supports():
+    headings = [0, 70, 130, 190, 250, 310]  # a full turn: six 60° sectors
+    ranges = [r for k in range(30) for r in epoch(SQUARE, 0.1 * k, 2.0, 3.0, H, extra=OFFSETS)]
+    cal = calibrate(SQUARE, ranges, (2.0, 3.0, H), headings_deg=headings)
+    common = sum(OFFSETS.values()) / 4
+    lam = cal.meta["lambda"]["A2"]
+    assert 0.7 < lam < 0.9 and cal.meta["poses"]["A2"] == 6
+    assert cal.offsets_m["A2"] == pytest.approx(common + lam * (OFFSETS["A2"] - common), abs=1e-4)
+
+
+def test_calibrate_refuses_offsets_that_contradict_each_other_with_the_numbers():
+    bad = {"A1": 0.0, "A2": 0.9, "A3": 0.1, "A4": 0.0}
+    ranges = [r for k in range(20) for r in epoch(SQUARE, 0.1 * k, 2.0, 3.0, H, extra=bad)]
+    with pytest.raises(CalibrationError, match=r"contradict each other \(A1 \+0.00, A2 \+0.90"):
+        calibrate(SQUARE, ranges, (2.0, 3.0, H))

@@ -96,6 +96,7 @@ def test_calibrate_then_locate_with_the_calibration(data_dir, tmp_path):
     offsets = json.loads(out.read_text())["offsets_m"]
     assert set(offsets) == {"A0", "A2", "A4", "A6"}
     assert all(0.1 < v < 0.3 for v in offsets.values())  # the README: ranges read 10-27 cm long
+    assert "expected help" in p.stdout and "measured" in p.stdout
     p = _run(
         "locate",
         "--anchors",
@@ -110,7 +111,9 @@ def test_calibrate_then_locate_with_the_calibration(data_dir, tmp_path):
     )
     fixes = [json.loads(line) for line in p.stdout.splitlines()]
     err = max(abs(f["x"] - first["x"]) + abs(f["y"] - first["y"]) for f in fixes)
-    assert err < 0.1
+    # One pose stores the common offset only (its per-anchor part is that pose's shadowing), so
+    # the fix at the same point is no longer fitted to it exactly: 0.11 (|dx| + |dy|, metres).
+    assert err < 0.2
 
 
 def test_calibrate_without_height_is_bad_usage(data_dir, tmp_path, capsys):
@@ -167,3 +170,25 @@ def test_calibrate_unwritable_output_is_bad_input_naming_the_option(data_dir, tm
     assert main(["calibrate", "--anchors", str(d / "anchors.json"), str(log), at, "-o", str(bad_out)]) == 2
     err = capsys.readouterr().err
     assert f"-o {bad_out}" in err and "cut off" in err  # the damaged tail was reported too
+
+
+def test_calibrate_takes_negative_coordinates_as_typed_and_range_checks_heights(data_dir, tmp_path, capsys):
+    d = data_dir / STATIC
+    log = tmp_path / "p1.jsonl"
+    _head(d / "ranges.jsonl", log, 200)
+    out = tmp_path / "c.json"
+    args = ["calibrate", "--anchors", str(d / "anchors.json"), str(log), "--at", "-1.9987,-1.3791"]
+    assert main([*args, "--tag-height", "0.965", "-o", str(out)]) == 0
+    assert main([*args, "--tag-height", "7", "-o", str(out)]) == 2
+    assert "--tag-height" in capsys.readouterr().err
+
+
+def test_locate_refuses_an_absurd_tag_height_and_warns_when_time_runs_backwards(data_dir, tmp_path, caplog):
+    d = data_dir / STATIC
+    log = tmp_path / "back.jsonl"
+    lines = (d / "ranges.jsonl").read_text().splitlines()[:60]
+    log.write_text("\n".join(lines + lines[:8]) + "\n")
+    base = ["locate", "--anchors", str(d / "anchors.json"), str(log)]
+    assert main([*base, "--tag-height", "-2"]) == 2
+    assert main([*base, "--tag-height", "0.965"]) == 0
+    assert "time runs backwards" in caplog.text

@@ -6,8 +6,9 @@ shows up here while noise from a refactor does not.
 
 import pytest
 
-from uwbnav.bench.positioning import first_point_calibration, run_positioner
+from uwbnav.bench.positioning import first_point_calibration, load_truth, run_positioner
 from uwbnav.logs.reader import read_log
+from uwbnav.positioning import calibrate, load_anchors
 from uwbnav.records import Range
 
 pytestmark = pytest.mark.slow  # replays ~20k real ranges; still in the default run
@@ -37,8 +38,28 @@ def test_calibration_at_first_point_improves_the_rest(data_dir):
     ranges = [r for r in read_log(folder / "ranges.jsonl")[0] if isinstance(r, Range)]
     cal, t_end = first_point_calibration(folder, ranges)
     res = run_positioner(folder, "filter", calibration=cal, ranges=ranges, score_after_s=t_end)
-    assert res["rmse_cm"] <= 8.0  # the issue's target; measured 7.99
+    # All six headings at P1 (a full turn): measured 8.33 against 10.40 uncalibrated (issue 13:
+    # ≤ 0.9 × uncalibrated and ≤ 9 cm).
+    assert res["rmse_cm"] <= 9.0
+    uncal = run_positioner(folder, "filter", ranges=ranges, score_after_s=t_end)
+    assert res["rmse_cm"] <= 0.9 * uncal["rmse_cm"]
     assert res["max_cm"] <= 25.0
+
+
+def test_a_one_pose_calibration_never_makes_the_rest_worse(data_dir):
+    # What a user does: `uwbnav calibrate` on the recording of P1 at one heading (P1_Y000).
+    folder = data_dir / "lias-static-corners"
+    ranges = [r for r in read_log(folder / "ranges.jsonl")[0] if isinstance(r, Range)]
+    truth = load_truth(folder / "truth.jsonl")
+    t0, t1, x, y, _ = truth.intervals[0]
+    p1_end = max(iv[1] for iv in truth.intervals if iv[4].startswith("P1"))
+    cal = calibrate(
+        load_anchors(folder / "anchors.json"), [r for r in ranges if t0 <= r.t <= t1], (x, y, 0.965)
+    )
+    assert cal.meta["expected_gain"] == 0.0  # it says so: one pose, common offset only
+    res = run_positioner(folder, "filter", calibration=cal, ranges=ranges, score_after_s=p1_end)
+    uncal = run_positioner(folder, "filter", ranges=ranges, score_after_s=p1_end)
+    assert res["rmse_cm"] <= uncal["rmse_cm"] + 0.05  # measured 10.40 / 10.40 (was 13.0 before issue 13)
 
 
 # method -> (max RMSE cm, max error cm, min valid %); measured 29.2/71/18, 33.4/101/58, 38.1/103/70.

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 import sys
 
 from uwbnav.errors import AnchorError, LogFormatError
@@ -32,8 +33,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+#: Plausible tag heights above the floor (a tag on a helmet, a trolley, a hand).
+TAG_HEIGHT_RANGE_M = (0.0, 3.0)
+
+
 def run(args: argparse.Namespace) -> int:
     """Replay the log through a Positioner and print each fix."""
+    if args.tag_height is not None:
+        lo, hi = TAG_HEIGHT_RANGE_M
+        if not (math.isfinite(args.tag_height) and lo <= args.tag_height <= hi):
+            raise AnchorError(
+                f"--tag-height {args.tag_height}: must be a height of {lo}..{hi} m above the floor"
+            )
     anchors = load_anchors(args.anchors)
     calib = load_calibration(args.calibration) if args.calibration else None
     if calib is not None:
@@ -44,10 +55,23 @@ def run(args: argparse.Namespace) -> int:
     unknown: dict[str, int] = {}
     report = LogReport(args.ranges)
     out = sys.stdout
-    n_fix = n_known = 0
+    n_fix = n_known = n_back = 0
+    t_prev: float | None = None
     for rec in iter_log(args.ranges, report=report, warn=lambda m: log.warning("%s", m)):
         if not isinstance(rec, Range):
             continue
+        if t_prev is not None and rec.t < t_prev:
+            # Logs are in time order (CONTRACTS.md): a step back is a merged or restarted log.
+            if n_back == 0:
+                log.warning(
+                    "%s: time runs backwards at t=%s (after t=%s); such ranges are skipped, or the "
+                    "positioner restarts when the step is large",
+                    args.ranges,
+                    rec.t,
+                    t_prev,
+                )
+            n_back += 1
+        t_prev = rec.t if t_prev is None else max(t_prev, rec.t)
         if rec.anchor in known:
             n_known += 1
         else:
@@ -67,6 +91,8 @@ def run(args: argparse.Namespace) -> int:
                 f"(log ids: {ids}; anchors: {', '.join(sorted(known))})"
             )
         log.warning("%s: ranges from anchor(s) not in %s ignored: %s", args.ranges, args.anchors, ids)
+    if n_back > 1:
+        log.warning("%s: time ran backwards %d times in all", args.ranges, n_back)
     counts = ", ".join(f"{k} {v}" for k, v in sorted(pos.stats.items())) or "nothing rejected"
     if n_fix == 0:
         # An empty stdout must not look like success without a word: say what the ranges lacked.

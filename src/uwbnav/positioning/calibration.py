@@ -8,6 +8,17 @@ per anchor; the median ignores the occasional NLOS range of a recording. File fo
      "spread_m": {"A1": 0.031, ...}}
 
 Only ``offsets_m`` is read back; the rest documents how the calibration was made.
+
+**What is per anchor and what is not.** A range error measured standing at a point is the
+anchor's constant antenna-delay residue *plus* what depends on the pose: the wearer's body
+shadowing that anchor at that heading, the tag's antenna pattern. On the LIAS hall (30 poses)
+the pose part varies by ~5.5 cm per anchor from pose to pose while the constant per-anchor part
+spreads ~5 cm between anchors, so one pose measures the constant part no better than it
+measures the pose. The stored offset is therefore the common part (the mean over anchors, which
+the filter keeps estimating anyway) plus each anchor's deviation from it *shrunk* by
+``λ = τ² / (τ² + σ_pose² / poses)``: with one pose λ ≈ 0.45 of a noisy number, with six poses
+(a full turn) λ ≈ 0.8. The filter keeps estimating the common offset and treats the pose part
+as noise, so a calibration can only move each anchor by what the data supports.
 """
 
 from __future__ import annotations
@@ -28,8 +39,27 @@ from uwbnav.records import Range
 #: Fewer ranges per anchor than this cannot give a trustworthy median.
 MIN_SAMPLES = 10
 
-#: Offsets larger than this are a wrong --at point or wrong anchor coordinates, not antenna delay.
-MAX_OFFSET_M = 1.5
+#: Offsets larger than this are a wrong --at point or wrong anchor coordinates, not antenna delay:
+#: the largest uncalibrated DW1000 offset users report is +75 cm (HARDWARE.md §1.4).
+MAX_OFFSET_M = 1.0
+
+#: Spread (max − min) of the offsets between anchors beyond which they contradict each other:
+#: units of one batch differ by tens of cm at most, so a larger spread is a wrong point or a
+#: wrong anchor position.
+MAX_SPREAD_M = 0.6
+
+#: One anchor's offsets at two stops may differ by this much (the pose part is ~5.5 cm 1σ);
+#: more says one of the stops has a wrong point.
+MAX_STOP_DISAGREEMENT_M = 0.3
+
+#: Prior spread of the constant per-anchor residue between anchors (1σ, m): LIAS hall, 30 poses.
+RESIDUE_SIGMA_M = 0.05
+#: Spread of the pose-dependent part (body shadowing, antenna pattern) per anchor and pose (1σ).
+POSE_SIGMA_M = 0.055
+#: Fewer poses than this calibrate the common offset only (see calibrate_stops).
+MIN_POSES = 2
+#: Heading sectors (degrees) that count as separate poses when the log carries headings.
+POSE_SECTOR_DEG = 60.0
 
 
 @dataclass(frozen=True)
@@ -92,18 +122,31 @@ def load_calibration(path: str | Path) -> Calibration:
     return Calibration(offsets, meta)
 
 
-def calibrate(anchors: Sequence[Anchor], ranges: Iterable[Range], at_xyz: Sequence[float]) -> Calibration:
+def calibrate(
+    anchors: Sequence[Anchor],
+    ranges: Iterable[Range],
+    at_xyz: Sequence[float],
+    *,
+    headings_deg: Sequence[float] = (),
+) -> Calibration:
     """Per-anchor offsets from ranges recorded standing still at the known point ``at_xyz``.
 
     Turn slowly on the spot while recording: the wearer's body shadows a different anchor at
-    each heading, and the median over a full turn averages that out.
+    each heading. ``headings_deg`` (map bearings seen during the recording, e.g. the session
+    log's heading lines) say how many poses the recording covers; without them it counts as
+    one pose, and the per-anchor part is shrunk accordingly (module docstring).
 
-    :raises CalibrationError: an anchor with fewer than ``MIN_SAMPLES`` usable ranges, or an
-        offset beyond ``MAX_OFFSET_M`` (a wrong point or wrong anchor coordinates).
+    :raises CalibrationError: see :func:`calibrate_stops`.
     """
     at = _point(at_xyz)
-    cal = calibrate_from_points(anchors, ((r, at) for r in ranges))
+    cal = calibrate_stops(anchors, [(list(ranges), at, _poses(headings_deg))])
     return Calibration(cal.offsets_m, {"at": [round(float(x), 4) for x in at], **cal.meta})
+
+
+def _poses(headings_deg: Sequence[float]) -> int:
+    """How many distinct poses a set of headings covers (sectors of ``POSE_SECTOR_DEG``)."""
+    sectors = {int((float(h) % 360.0) // POSE_SECTOR_DEG) for h in headings_deg if math.isfinite(float(h))}
+    return max(1, len(sectors))
 
 
 def _point(xyz: Sequence[float]) -> np.ndarray:
@@ -118,31 +161,100 @@ def calibrate_from_points(
     """Per-anchor offsets from ranges each paired with the known tag position it was taken at.
 
     The general form of :func:`calibrate`, for surveys over several points (a benchmark truth
-    file, a calibration walk along marked spots).
+    file, a calibration walk along marked spots): each distinct point is one stop and one pose.
     """
-    errs: dict[str, list[float]] = {a.id: [] for a in anchors}
-    pos = {a.id: np.array(a.xyz) for a in anchors}
+    stops: dict[tuple[float, ...], list[Range]] = {}
     for r, xyz in samples:
-        if r.anchor in errs and r.is_plausible:
-            errs[r.anchor].append(r.range_m - float(np.linalg.norm(pos[r.anchor] - _point(xyz))))
-    short = [f"{k} ({len(v)})" for k, v in errs.items() if len(v) < MIN_SAMPLES]
+        key = tuple(round(float(v), 4) for v in xyz)
+        stops.setdefault(key, []).append(r)
+    return calibrate_stops(anchors, [(rs, _point(k), 1) for k, rs in stops.items()])
+
+
+def calibrate_stops(
+    anchors: Sequence[Anchor], stops: Sequence[tuple[Sequence[Range], Sequence[float], int]]
+) -> Calibration:
+    """Per-anchor offsets from several stops: ``(ranges, known xyz, poses covered)`` each.
+
+    Per anchor and stop the median range error; per anchor the mean over its stops (weighted by
+    poses); then the common part plus each anchor's deviation shrunk by
+    ``λ = τ² / (τ² + σ_pose² / poses)``. ``meta`` keeps what was measured (``measured_m``),
+    ``lambda`` per anchor and ``expected_gain``: the share of the per-anchor bias variance the
+    calibration is expected to remove (λ: the Bayes estimate's risk reduction).
+
+    :raises CalibrationError: an anchor with fewer than ``MIN_SAMPLES`` usable ranges in all,
+        an offset beyond ``MAX_OFFSET_M``, offsets spread more than ``MAX_SPREAD_M`` between
+        anchors, or one anchor's stops disagreeing by more than ``MAX_STOP_DISAGREEMENT_M``;
+        each message gives the numbers.
+    """
+    pos = {a.id: np.array(a.xyz) for a in anchors}
+    per_stop: dict[str, list[tuple[float, int, int]]] = {a.id: [] for a in anchors}  # (median, n, poses)
+    count = {a.id: 0 for a in anchors}
+    mad: dict[str, list[float]] = {a.id: [] for a in anchors}
+    for ranges, xyz, poses in stops:
+        at = _point(xyz)
+        errs: dict[str, list[float]] = {}
+        for r in ranges:
+            if r.anchor in pos and r.is_plausible:
+                errs.setdefault(r.anchor, []).append(r.range_m - float(np.linalg.norm(pos[r.anchor] - at)))
+        for a, v in errs.items():
+            arr = np.array(v)
+            med = float(np.median(arr))
+            per_stop[a].append((med, len(v), max(1, int(poses))))
+            count[a] += len(v)
+            mad[a].append(float(np.median(np.abs(arr - med))) * 1.4826)
+    short = [f"{k} ({n})" for k, n in count.items() if n < MIN_SAMPLES]
     if short:
         raise CalibrationError(
             f"too few ranges to calibrate anchor(s) {', '.join(short)}; need {MIN_SAMPLES} each"
         )
-    offsets: dict[str, float] = {}
-    spread: dict[str, float] = {}
+    measured: dict[str, float] = {}
+    poses_of: dict[str, int] = {}
     for a in anchors:
-        v = np.array(errs[a.id])
-        off = float(np.median(v))
+        meds = [m for m, _, _ in per_stop[a.id]]
+        if max(meds) - min(meds) > MAX_STOP_DISAGREEMENT_M:
+            raise CalibrationError(
+                f"anchor {a.id}: the stops disagree by {max(meds) - min(meds):.2f} m "
+                f"({', '.join(f'{m:+.2f}' for m in meds)} m; limit {MAX_STOP_DISAGREEMENT_M} m): "
+                "one of the points is wrong"
+            )
+        w = np.array([p for _, _, p in per_stop[a.id]], dtype=float)
+        off = float(np.average(meds, weights=w))
         if abs(off) > MAX_OFFSET_M:
             raise CalibrationError(
-                f"anchor {a.id}: ranges read {off:+.2f} m from the true distance; "
-                "check the --at point and the anchor coordinates"
+                f"anchor {a.id}: ranges read {off:+.2f} m from the true distance, more than any DW1000 "
+                f"antenna-delay residue (±{MAX_OFFSET_M} m); check the --at point and the anchor coordinates"
             )
-        offsets[a.id] = off
-        spread[a.id] = round(float(np.median(np.abs(v - off))) * 1.4826, 4)
-    return Calibration(offsets, {"samples": {k: len(v) for k, v in errs.items()}, "spread_m": spread})
+        measured[a.id] = off
+        poses_of[a.id] = int(w.sum())
+    spread = max(measured.values()) - min(measured.values())
+    if len(measured) > 1 and spread > MAX_SPREAD_M:
+        listing = ", ".join(f"{k} {v:+.2f}" for k, v in measured.items())
+        raise CalibrationError(
+            f"the anchors' offsets contradict each other ({listing} m: spread {spread:.2f} m, limit "
+            f"{MAX_SPREAD_M} m); check the --at point and the anchor coordinates"
+        )
+    common = float(np.mean(list(measured.values())))
+    # One pose cannot tell an anchor's residue from that pose's shadowing; on the LIAS hall even
+    # the Bayes share (λ 0.45) of it made things worse (11.6 against 10.4 cm), so one pose
+    # calibrates the common part only: never worse than no calibration.
+    lam = {
+        k: 0.0
+        if poses_of[k] < MIN_POSES
+        else RESIDUE_SIGMA_M**2 / (RESIDUE_SIGMA_M**2 + POSE_SIGMA_M**2 / poses_of[k])
+        for k in measured
+    }
+    offsets = {k: common + lam[k] * (v - common) for k, v in measured.items()}
+    gain = float(np.mean(list(lam.values())))
+    meta = {
+        "samples": count,
+        "spread_m": {k: round(float(np.mean(v)), 4) for k, v in mad.items()},
+        "measured_m": {k: round(v, 4) for k, v in measured.items()},
+        "common_m": round(common, 4),
+        "poses": poses_of,
+        "lambda": {k: round(v, 3) for k, v in lam.items()},
+        "expected_gain": round(gain, 3),
+    }
+    return Calibration(offsets, meta)
 
 
 def offsets_for(calibration: Calibration | None, anchor_ids: Iterable[str]) -> Mapping[str, float]:

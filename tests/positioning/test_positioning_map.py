@@ -1,0 +1,68 @@
+"""Fixes that respect the map: no valid fix in a wall or off the map, wall-aware links, anchor choice."""
+
+import numpy as np
+import pytest
+from positioning_helpers import SQUARE, epoch
+
+from uwbnav.positioning import Positioner
+from uwbnav.positioning.mapfit import FreeSpace
+
+H = 1.6
+
+
+def room(walls: bool = False) -> FreeSpace:
+    """The 7.5 m square room of SQUARE at 0.1 m, outer wall 0.2 m, optionally a wall at x = 4."""
+    g = np.zeros((75, 75), dtype=bool)
+    g[:2, :] = g[-2:, :] = g[:, :2] = g[:, -2:] = True
+    if walls:
+        g[:, 40:42] = True
+        g[30:40, 40:42] = False  # a door
+    return FreeSpace.from_grid(g, 0.1)
+
+
+def test_a_fix_that_would_fall_outside_the_map_is_kept_inside():
+    # Ranges of a tag 0.3 m outside the room's east wall (what a long NLOS set of ranges gives).
+    pos = Positioner(SQUARE, tag_height_m=H, free_space=room())
+    fixes = [f for k in range(40) for r in epoch(SQUARE, 0.125 * k, 7.8, 4.7, H) if (f := pos.update(r))]
+    assert fixes
+    fs = room()
+    assert all(fs.allowed(f.x_m, f.y_m) for f in fixes)
+    assert max(f.x_m for f in fixes) < 7.3
+    assert pos.stats.get("map_corrected", 0) > 0
+    # Without the map the same ranges put it outside: the constraint is what keeps it in.
+    free = Positioner(SQUARE, tag_height_m=H)
+    out = [f for k in range(40) for r in epoch(SQUARE, 0.125 * k, 7.8, 4.7, H) if (f := free.update(r))]
+    assert out[-1].x_m > 7.5
+
+
+def test_a_fix_far_outside_is_kept_on_the_map_and_the_jump_there_is_not_valid():
+    pos = Positioner(SQUARE, tag_height_m=H, free_space=room())
+    fixes = [f for k in range(40) for r in epoch(SQUARE, 0.125 * k, 9.0, 4.0, H) if (f := pos.update(r))]
+    fs = room()
+    assert fixes and all(fs.allowed(f.x_m, f.y_m) for f in fixes)
+    moved = [f for f in fixes if "into a wall or off the map" in f.note]
+    assert moved and not any(f.valid for f in moved)
+
+
+def test_estimate_does_not_tunnel_through_a_wall():
+    fs = room(walls=True)
+    x, y, moved = fs.constrain(4.6, 1.0, prev_xy=(3.5, 1.0))
+    assert x < 4.0 and moved > 0.5
+    x, y, moved = fs.constrain(4.6, 3.5, prev_xy=(3.5, 3.5))  # through the door
+    assert (x, y, moved) == pytest.approx((4.6, 3.5, 0.0))
+
+
+def test_links_through_walls_are_known_and_anchor_health_is_reported():
+    fs = room(walls=True)
+    assert fs.wall_m((2.0, 1.0), "A2", (7.5, 0.0)) > 0.15
+    pos = Positioner(SQUARE, tag_height_m=H, free_space=fs)
+    for k in range(40):
+        for r in epoch(SQUARE, 0.125 * k, 2.0, 1.0, H):
+            pos.update(r)
+    health = pos.anchor_health(5.0)
+    assert set(health) == {"A1", "A2", "A3", "A4"}
+    assert health["A1"].in_use and health["A2"].wall_m > health["A1"].wall_m + 0.1
+    assert pos.position_good(5.0)
+    assert not pos.position_good(60.0)
+    assert set(pos.preferred_anchors(3)) <= {"A1", "A2", "A3", "A4"}
+    assert len(pos.preferred_anchors(3)) == 3

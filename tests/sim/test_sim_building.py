@@ -1,0 +1,64 @@
+"""The radio at building scale (device list, reach, handover, host requests) and fix quality."""
+
+import math
+
+import numpy as np
+
+from uwbnav.sim.collision import Occupancy
+from uwbnav.sim.fix_quality import fix_quality
+from uwbnav.sim.radio import Radio, RadioParams, SimAnchor
+
+ANCHORS = [SimAnchor(f"A{i}", 5.0 * i, 0.0 if i % 2 else 10.0, 2.8) for i in range(8)]
+
+
+def corridor() -> Occupancy:
+    return Occupancy(np.zeros((100, 400), dtype=bool), 0.1)
+
+
+def test_the_tag_ranges_with_at_most_four_anchors_and_hands_over_as_it_moves():
+    radio = Radio(
+        ANCHORS, corridor(), RadioParams(dropout_p=0.0, outage_rate_hz=0.0), np.random.default_rng(1)
+    )
+    seen_first, seen_last = set(), set()
+    for i in range(400):
+        x = 1.0 + 36.0 * i / 400
+        r = radio.measure((x, 5.0, 1.7), 90.0)
+        assert len(radio.devices) <= 4
+        if r is not None:
+            (seen_first if i < 40 else seen_last if i > 360 else set()).add(r.anchor)
+    assert len(seen_first) == 4
+    assert seen_first != seen_last  # handed over to the anchors at the far end
+
+
+def test_out_of_reach_anchors_do_not_answer():
+    far = Radio(ANCHORS, corridor(), RadioParams(link_budget_db=15.0), np.random.default_rng(2))
+    assert far.in_reach((1.0, 1.0, 1.7), ANCHORS[1]) is True
+    assert far.in_reach((1.0, 1.0, 1.7), ANCHORS[7]) is False
+
+
+def test_the_bridge_honours_the_hosts_anchor_list():
+    radio = Radio(
+        ANCHORS, corridor(), RadioParams(dropout_p=0.0, outage_rate_hz=0.0), np.random.default_rng(3)
+    )
+    radio.request(["A5", "A6", "A7", "A4"])
+    got = {r.anchor for _ in range(20) if (r := radio.measure((20.0, 5.0, 1.7), 0.0)) is not None}
+    assert got == {"A4", "A5", "A6", "A7"}
+
+
+class _Trip:
+    def __init__(self, fixes, track, world):
+        self.fixes, self.track, self.world = fixes, track, world
+
+
+def test_fix_quality_counts_coverage_errors_and_fixes_in_walls():
+    g = np.zeros((20, 20), dtype=bool)
+    g[:, 10] = True  # a wall at x = 1.0..1.1
+    world = Occupancy(g, 0.1)
+    track = [(0.0, 0.5, 0.5, 90.0), (10.0, 0.5, 0.5, 90.0)]
+    fixes = [(t * 0.5, 0.5 + (0.1 if t % 2 else 0.0), 0.5, t < 16) for t in range(20)]
+    fixes.append((9.9, 1.05, 0.5, True))  # valid, inside the wall
+    q = fix_quality([_Trip(fixes, track, world)])
+    assert q["trips"] == 1 and q["valid_fixes"] == 17
+    assert q["in_wall"] == 1 and q["in_furniture"] == 0
+    assert math.isclose(q["error_max_m"], 0.55, abs_tol=1e-6)
+    assert 0.75 < q["coverage"] < 0.9
