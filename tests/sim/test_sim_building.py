@@ -16,9 +16,9 @@ def corridor() -> Occupancy:
 
 
 def test_the_tag_ranges_with_at_most_four_anchors_and_hands_over_as_it_moves():
-    radio = Radio(
-        ANCHORS, corridor(), RadioParams(dropout_p=0.0, outage_rate_hz=0.0), np.random.default_rng(1)
-    )
+    # 25 dB of budget: ~18 m of reach, so the far end's anchors only answer there.
+    params = RadioParams(dropout_p=0.0, outage_rate_hz=0.0, link_budget_db=25.0)
+    radio = Radio(ANCHORS, corridor(), params, np.random.default_rng(1))
     seen_first, seen_last = set(), set()
     for i in range(400):
         x = 1.0 + 36.0 * i / 400

@@ -195,8 +195,31 @@ def data_root() -> Path:
     return Path(__file__).resolve().parents[3] / "tests" / "data"
 
 
+#: Simulated trips per bundled map in ``bench positioning`` (``--quick``: 2): seeds 0..N−1.
+SIM_TRIPS = 6
+
+
+def sim_fix_quality(map_name: str, trips: int, seed0: int = 0) -> dict[str, Any]:
+    """Coverage and fix error of whole simulated trips (``run_trial``, the daemon's own code).
+
+    The trips run with today's guidance until arrival, collision or timeout; fix quality is
+    measured over whatever they walked (:func:`uwbnav.sim.fix_quality.fix_quality`).
+    """
+    from uwbnav.sim.fix_quality import fix_quality
+    from uwbnav.sim.trial import TrialSpec, bundled_map, run_trial
+
+    path = str(bundled_map(map_name))
+    t0 = time.perf_counter()
+    results = [run_trial(TrialSpec(seed0 + i, path)) for i in range(trips)]
+    out = fix_quality(results)
+    out["seeds"] = f"{seed0}..{seed0 + trips - 1}"
+    out["outcomes"] = [r.outcome for r in results]
+    out["wall_s"] = round(time.perf_counter() - t0, 1)
+    return out
+
+
 def run(quick: bool = False) -> dict[str, Any]:
-    """All figures, keyed ``<recording>.<method>.<figure>``."""
+    """All figures, keyed ``<recording>.<method>.<figure>``, plus ``sim.<map>`` fix quality."""
     root = data_root()
     folders = sorted(
         p for p in root.iterdir() if (p / "ranges.jsonl").is_file() and (p / "truth.jsonl").is_file()
@@ -217,4 +240,5 @@ def run(quick: bool = False) -> dict[str, Any]:
             }
             res["calibrated_first_point"]["offsets_m"] = {k: round(v, 3) for k, v in cal.offsets_m.items()}
         out[folder.name] = res
+    out["sim"] = {m: sim_fix_quality(m, 2 if quick else SIM_TRIPS) for m in ("lab", "clinic")}
     return out

@@ -12,7 +12,7 @@ What calibration cannot remove (noise, NLOS through furniture, the body) stays i
 In a building no one point sees every anchor. The installer then does what HARDWARE.md §1.4
 asks (each anchor from a point in line of sight, a few metres off): the survey adds points,
 each chosen to see as many of the anchors not yet surveyed as possible, and all recordings go
-into one multi-point calibration (:func:`uwbnav.positioning.calibrate_from_points`).
+into one multi-stop calibration (:func:`uwbnav.positioning.calibration.calibrate_stops`).
 """
 
 from __future__ import annotations
@@ -22,8 +22,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from uwbnav.positioning import Anchor, calibrate_from_points
-from uwbnav.positioning.calibration import Calibration
+from uwbnav.positioning import Anchor
+from uwbnav.positioning.calibration import Calibration, _poses, calibrate_stops
 from uwbnav.records import Range
 from uwbnav.sim.radio import Radio, SimAnchor
 
@@ -92,7 +92,14 @@ def survey_calibration(
     # about the antenna delay.
     surveyed = {a.id for _, seen in stops for a in seen}
     solver = [Anchor(a.id, a.x_m, a.y_m, a.z_m) for a in anchors if a.id in surveyed]
-    cal = calibrate_from_points(solver, [(r, xyz) for r, xyz in samples if r.anchor in surveyed])
+    # Each stop is a full turn: as many poses as heading sectors it covered (the installer's
+    # helmet logs its headings), so each anchor's own offset is calibrated, not only the common one.
+    turn = _poses([360.0 * i / n for i in range(n)])
+    by_stop: dict[tuple[float, float, float], list[Range]] = {}
+    for r, xyz in samples:
+        if r.anchor in surveyed:
+            by_stop.setdefault(xyz, []).append(r)
+    cal = calibrate_stops(solver, [(rs, xyz, turn) for xyz, rs in by_stop.items()])
     return Calibration(cal.offsets_m, {"at": [list(xy) for xy, _ in stops], **cal.meta})
 
 
