@@ -672,18 +672,13 @@ class Guide:
             self._to_orient()
             self._quiet_until = heard + self.reaction.simple_delay_s + _HALT_SETTLE_S
             return
-        if verdict == "unheard":
-            self._to_orient()  # said again from where they face now (the turn start time has passed)
-            return
-        if verdict == "wrong_way":
-            self._to_orient()
-            self._quiet_until = _NEG_INF  # correct a mix-up at once
-            return
-        # settled short of or past the target: a walking turn walks on, a standing one looks again
-        self._watch = None
-        if m.walking:
+        # not taken in, turning the wrong way, or stopped short of or past the target: the turn
+        # has been acted on (or will not be), so the next prompt may come at once -- someone who
+        # turned on the spot and hears nothing walks on by themselves after a few seconds
+        self._quiet_until = _NEG_INF
+        if verdict == "settled" and m.walking:
+            self._watch = None
             self._trip = TripState.WALK
-            self._quiet_until = _NEG_INF
         else:
             self._to_orient()
 
