@@ -202,8 +202,17 @@ def _num(d: dict[str, Any], key: str, optional: bool = False) -> float | None:
         raise LogFormatError(f"missing key {key!r}")
     v = d[key]
     if isinstance(v, bool) or not isinstance(v, int | float):
-        raise LogFormatError(f"key {key!r} must be a number, got {v!r}")
-    return float(v)
+        raise LogFormatError(f"key {key!r} must be a number, got {_short(v)}")
+    try:
+        return float(v)
+    except OverflowError:  # an integer with hundreds of digits
+        raise LogFormatError(f"key {key!r} is too large a number") from None
+
+
+def _short(v: Any) -> str:
+    """``repr`` cut to a readable length: a message must stay one line for a damaged log."""
+    r = repr(v)
+    return r if len(r) <= 80 else r[:77] + "..."
 
 
 def _calib(v: Any) -> tuple[int, int, int, int] | None:
@@ -213,14 +222,25 @@ def _calib(v: Any) -> tuple[int, int, int, int] | None:
         return (v, v, v, v)
     if isinstance(v, list | tuple) and len(v) == 4 and all(isinstance(x, int) for x in v):
         return (int(v[0]), int(v[1]), int(v[2]), int(v[3]))
-    raise LogFormatError(f"key 'calib' must be [sys, gyro, accel, mag], got {v!r}")
+    raise LogFormatError(f"key 'calib' must be [sys, gyro, accel, mag], got {_short(v)}")
 
 
 def record_from_dict(d: dict[str, Any]) -> Record | None:
     """Build a record from one parsed log line; ``None`` for a type this version does not use.
 
-    Raises :class:`LogFormatError` naming the key when a known type is malformed.
+    Raises :class:`LogFormatError` naming the key when a known type is malformed (and for any
+    other shape a damaged or hand-edited line can have: never a bare TypeError).
     """
+    try:
+        return _record_from_dict(d)
+    except LogFormatError:
+        raise
+    except (TypeError, ValueError, IndexError, KeyError, OverflowError) as e:
+        kind = d.get("type", "range") if isinstance(d, dict) else "?"
+        raise LogFormatError(f"malformed {_short(kind)} line ({type(e).__name__}: {e})") from None
+
+
+def _record_from_dict(d: dict[str, Any]) -> Record | None:
     if not isinstance(d, dict):
         raise LogFormatError(f"a log line must be a JSON object, got {type(d).__name__}")
     kind = d.get("type", "range")
@@ -229,7 +249,7 @@ def record_from_dict(d: dict[str, Any]) -> Record | None:
     if kind == "range":
         anchor = d.get("anchor")
         if not isinstance(anchor, str | int) or isinstance(anchor, bool):
-            raise LogFormatError(f"key 'anchor' must be a string id, got {anchor!r}")
+            raise LogFormatError(f"key 'anchor' must be a string id, got {_short(anchor)}")
         rng = _num(d, "range_m")
         assert rng is not None
         fp = d.get("rssi_fp_dbm", d.get("fp_power_dbm"))
@@ -249,9 +269,9 @@ def record_from_dict(d: dict[str, Any]) -> Record | None:
         button = d.get("button")
         action = d.get("action", "press")
         if button not in BUTTONS:
-            raise LogFormatError(f"key 'button' must be one of {', '.join(BUTTONS)}, got {button!r}")
+            raise LogFormatError(f"key 'button' must be one of {', '.join(BUTTONS)}, got {_short(button)}")
         if action not in BUTTON_ACTIONS:
-            raise LogFormatError(f"key 'action' must be 'press' or 'hold', got {action!r}")
+            raise LogFormatError(f"key 'action' must be 'press' or 'hold', got {_short(action)}")
         return ButtonEvent(t=t, button=button, action=action)
     if kind == "fix":
         return Fix(

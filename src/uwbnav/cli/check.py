@@ -226,8 +226,10 @@ def check_dirs(cfg: Config) -> list[dict[str, Any]]:
 
 def run(args: argparse.Namespace) -> int:
     """Probe everything; exit 0 only if all is well."""
+    from uwbnav.cli.checks import in_range
     from uwbnav.daemon import wiring
 
+    in_range("--seconds", args.seconds, 0.1, 600.0, "s")
     cfg = load_config(args.config)
     items = []
     map_item, _navmap, anchors = check_map(cfg)

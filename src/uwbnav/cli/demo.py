@@ -33,9 +33,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Simulate the trip and print it; exit 1 if the trip failed."""
+    from uwbnav.cli import checks
     from uwbnav.cli.simulate import _map_path
     from uwbnav.sim.trial import TrialSpec, run_trial
 
+    checks.seed("--seed", args.seed)
+    if args.plot:
+        checks.output_dir("--plot", Path(args.plot).parent)  # plot_trial creates missing folders
+        if Path(args.plot).is_dir():
+            checks.output_file("--plot", args.plot)
     map_path = _map_path(args.map)
     result = run_trial(TrialSpec(args.seed, map_path))
     print(

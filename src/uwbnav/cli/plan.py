@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
-from uwbnav.errors import MapError
+from uwbnav.cli import checks
+from uwbnav.errors import ConfigError, MapError
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -24,16 +24,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def parse_xy(text: str, what: str) -> tuple[float, float]:
     """``"1.5,2"`` → ``(1.5, 2.0)``; MapError (exit 2) naming the option otherwise."""
-    parts = text.replace(" ", "").split(",")
     try:
-        if len(parts) != 2:
-            raise ValueError
-        x, y = float(parts[0]), float(parts[1])
-    except ValueError:
-        raise MapError(f"--{what}: expected X,Y in metres, got {text!r}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise MapError(f"--{what}: coordinates must be finite, got {text!r}")
-    return x, y
+        return checks.xy(f"--{what}", text)
+    except ConfigError as e:
+        raise MapError(str(e)) from None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -42,6 +36,10 @@ def run(args: argparse.Namespace) -> int:
 
     from uwbnav.planning import PlanningParams, RoutePlanner, load_map
 
+    if args.png is not None:
+        checks.output_file("--png", args.png)
+    if args.body_radius is not None:
+        checks.in_range("--body-radius", args.body_radius, 0.0, 1.0, "m")
     nav = load_map(args.map)
     start = parse_xy(args.start, "start")
     try:

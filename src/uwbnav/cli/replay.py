@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from uwbnav.records import Fix, Route, Say, Status
 
@@ -48,12 +49,14 @@ def _human(rec: object) -> str:
 def run(args: argparse.Namespace) -> int:
     """Replay and print; returns 0 (or 1 with --verify on a mismatch)."""
     from uwbnav.daemon.config import load_config
+    from uwbnav.daemon.mapwatch import content_hash, map_files
     from uwbnav.daemon.session_replay import ReplayReport, replay, say_event
     from uwbnav.daemon.wiring import build_navigator
     from uwbnav.planning import load_map
 
     cfg = load_config(args.config)
     nav = build_navigator(cfg)
+    map_sha256 = content_hash(map_files(Path(cfg.map.path), nav.navmap))
 
     def warn(msg: str) -> None:
         print(f"uwbnav replay: warning: {msg}", file=sys.stderr)
@@ -69,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
         report=rep,
         warn=warn,
         config_sha256=cfg.raw_sha256,
+        map_sha256=map_sha256,
     ):
         if args.json:
             d = say_event(rec) if isinstance(rec, Say) else rec.to_dict()

@@ -7,7 +7,16 @@ import json
 import sys
 from pathlib import Path
 
+from uwbnav.cli import checks
 from uwbnav.errors import ConfigError, MapError
+
+#: Trials in one batch: each is a whole simulated trip (~0.2 s of CPU) and keeps its result,
+#: so 100 000 is hours of work and a few hundred MB; more is a typo.
+MAX_TRIALS = 100_000
+#: Worker processes: more than the machine's cores only costs memory.
+MAX_WORKERS = 64
+#: PNGs drawn besides failures (0: failures only).
+MAX_PLOT_COUNT = 1000
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -56,15 +65,18 @@ def _map_path(arg: str) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run the batch (or Table II) and print the summary."""
+    checks.seed("--seed", args.seed)
     map_path = _map_path(args.map)
     if args.config and not Path(args.config).is_file():
         raise ConfigError(f"{args.config}: no such config file")
     if args.table2:
         return _table2(args, map_path)
-    if args.trials < 1:
-        raise ValueError(f"--trials must be at least 1, got {args.trials}")
-    if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers must be at least 1, got {args.workers}")
+    checks.in_range("--trials", args.trials, 1, MAX_TRIALS)
+    if args.workers is not None:
+        checks.in_range("--workers", args.workers, 1, MAX_WORKERS)
+    checks.in_range("--plot-count", args.plot_count, 0, MAX_PLOT_COUNT)
+    if args.plot:
+        checks.output_dir("--plot", args.plot)
     from uwbnav.sim.batch import ProgressBar, run_batch
 
     bar = ProgressBar(args.trials, sys.stderr)

@@ -46,6 +46,9 @@ def run(args: argparse.Namespace) -> int:
     def warn(msg: str) -> None:
         print(f"uwbnav view: warning: {msg}", file=sys.stderr)
 
+    from uwbnav.cli.checks import in_range
+
+    in_range("--port", args.port, 0, 65535)
     records = load_session(args.session, warn=warn)
     map_info, map_desc = load_map_info(args.map, args.config)
 

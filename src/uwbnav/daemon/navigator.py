@@ -31,6 +31,11 @@ log = logging.getLogger(__name__)
 #: repeat timers (the shortest is ~1 s) and cheap on a Pi.
 TICK_S = 0.1
 
+#: A jump in time processes at most this many grid instants (60 s at 10 Hz): enough for every
+#: staleness and repeat timer to fire as it would have, and bounded work for a log line with
+#: t = 1e9. The instants past it are skipped (one warning); the last one before ``t`` still runs.
+MAX_CATCHUP_INSTANTS = 600
+
 #: No range from an anchor for this long: the anchor is reported missing (once).
 ANCHOR_MISSING_S = 3.0
 #: No heading record for this long: the IMU is reported lost.
@@ -127,11 +132,23 @@ class Navigator:
         if self._next_instant is None:
             self._next_instant = math.floor(t / self.tick_s) + 1
             return out
+        done = 0
         while True:
             ti = self._next_instant * self.tick_s
             if ti > t or (ti == t and not inclusive):
                 break
+            if done == MAX_CATCHUP_INSTANTS:
+                skip = math.floor(t / self.tick_s) - 1 - self._next_instant  # keep the last one or two
+                if skip > 0:
+                    log.warning("time jumps to t=%g: %d timer instants skipped", t, skip)
+                    self.counters["instants_skipped"] = self.counters.get("instants_skipped", 0) + skip
+                    self._next_instant += skip
+                    continue
+            elif done > MAX_CATCHUP_INSTANTS + 2:  # far past 1e15 s, k * tick_s rounds to t itself
+                self._next_instant = math.floor(t / self.tick_s) + 1
+                break
             self._next_instant += 1
+            done += 1
             out.extend(self._on_instant(ti))
         return out
 

@@ -77,13 +77,15 @@ def replay(
     report: ReplayReport | None = None,
     warn: Callable[[str], None] | None = None,
     config_sha256: str = "",
+    map_sha256: str = "",
 ) -> Iterator[Record]:
     """Yield every record the Navigator (and the daemon's announcements) produce, in order.
 
     Like the daemon, a Navigator call that raises is reported (with the log line) and skipped,
     and inputs are fed with non-decreasing ``t`` (a line that goes back in time is clamped, as
     the daemon clamps). ``config_sha256``: the hash of the config used now; a session header
-    recorded with another config gives a warning, since the replay may then differ. Raises
+    recorded with another config gives a warning, since the replay may then differ; so does one
+    whose ``map_sha256`` differs from ``map_sha256`` (the hash of the map used now). Raises
     :class:`LogFormatError` when no path holds a single usable line.
     """
     rep = report if report is not None else ReplayReport()
@@ -118,6 +120,7 @@ def replay(
     fed_t = -math.inf
     clamped = False
     config_warned = False
+    map_warned = False
     for path in paths:
         for lineno, obj in iter_lines(path, _warn):
             rep.lines += 1
@@ -159,13 +162,20 @@ def replay(
                 rep.recorded_says.append(
                     {"t": t, "type": "say", "command": obj.get("command"), "text": obj.get("text")}
                 )
-            elif kind == "session" and config_sha256 and not config_warned:
+            elif kind == "session":
                 recorded = obj.get("config_sha256")
-                if recorded and recorded != config_sha256:
+                if config_sha256 and not config_warned and recorded and recorded != config_sha256:
                     config_warned = True
                     _note(
                         f"{where}: recorded with a different config ({obj.get('config', '?')}); "
                         "the replay may differ from the run"
+                    )
+                recorded = obj.get("map_sha256")
+                if map_sha256 and not map_warned and isinstance(recorded, str) and recorded != map_sha256:
+                    map_warned = True
+                    _note(
+                        f"{where}: the map changed since this session was recorded ({obj.get('map', '?')}: "
+                        f"sha256 {recorded[:12]} then, {map_sha256[:12]} now); the replay may differ from the run"
                     )
     if rep.lines == 0:
         names = ", ".join(str(p) for p in paths)

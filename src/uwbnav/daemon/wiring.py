@@ -334,13 +334,20 @@ def build_speaker(cfg: Config, catalog: Any = None) -> Any:
 # ---------------------------------------------------------------------------- the App
 
 
-def session_header(cfg: Config) -> dict[str, Any]:
-    """What the first line of each session-log part says about this run."""
+def session_header(cfg: Config, navmap: Any = None) -> dict[str, Any]:
+    """What the first line of each session-log part says about this run.
+
+    ``map_sha256`` is the hash of the map's files as loaded (the same hash the ``map`` reload
+    lines carry), so ``uwbnav replay`` can tell when the map changed since the run.
+    """
+    from uwbnav.daemon.mapwatch import content_hash, map_files
+
     return {
         "version": __version__,
         "config": str(cfg.path),
         "config_sha256": cfg.raw_sha256,
         "map": str(cfg.map.path),
+        "map_sha256": content_hash(map_files(Path(cfg.map.path), navmap)),
         "lang": cfg.daemon.lang,
         "tick_hz": cfg.daemon.tick_hz,
         "backends": {s: cfg.sections[s]["backend"] for s in ("uwb", "imu", "buttons", "speech")},
@@ -386,7 +393,7 @@ def build_app(cfg: Config, *, clock: AppClock | None = None, notifier: Any = Non
         max_total_bytes=int(cfg.log.max_total_mb * 1e6),
         fsync_interval_s=cfg.log.fsync_interval_s,
         started=dt.datetime.now(dt.UTC),
-        header=session_header(cfg),
+        header=session_header(cfg, navmap),
     )
     app = App(
         nav,

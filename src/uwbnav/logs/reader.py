@@ -4,6 +4,12 @@ A range log is a session log whose lines have no ``type`` (CONTRACTS.md), so one
 both. Damage is handled the way a black box must be: a last line cut off by a crash is skipped
 with a warning; a malformed line in the middle is skipped and reported with its line number (or,
 with ``strict=True``, raises :class:`LogFormatError`). Nothing readable is dropped.
+
+Bounds: a line longer than :data:`MAX_LINE_BYTES` or a file past :data:`MAX_LOG_BYTES` is bad
+input (:class:`LogFormatError` naming the file and line), never read whole: ``/dev/zero`` or a
+binary file given by mistake must not eat the Pi's memory. Every reader of range and session
+logs (``locate``, ``calibrate``, ``replay``, ``view``, the replay sources) goes through
+:func:`iter_objects`, so the bounds hold everywhere.
 """
 
 from __future__ import annotations
@@ -18,6 +24,15 @@ from typing import Any
 from uwbnav.errors import LogFormatError
 from uwbnav.records import Record, record_from_dict
 
+#: Longest line accepted. The longest line the daemon writes is a ``plan`` with its waypoints
+#: (a few kB on a 40 m floor); 1 MiB leaves room for any tool's extra keys and still bounds
+#: what one line can cost.
+MAX_LINE_BYTES = 1 << 20
+#: Largest log accepted: ``log.max_file_mb`` rotates parts at 20 MB (2000 MB at most); a range
+#: log from another tool is far smaller. Readers that keep every record (``replay``, ``view``)
+#: then stay within a few GB even at this bound.
+MAX_LOG_BYTES = 2 << 30
+
 
 @dataclass
 class LogReport:
@@ -31,9 +46,9 @@ class LogReport:
     truncated_tail: bool = False
 
 
-def _open_text(path: Path):
+def _open_bytes(path: Path):
     try:
-        return path.open("r", encoding="utf-8", errors="replace")
+        return path.open("rb")
     except FileNotFoundError as e:
         raise LogFormatError(f"{path}: no such log file") from e
     except IsADirectoryError as e:
@@ -49,6 +64,8 @@ def iter_objects(
     report: LogReport | None = None,
     warn: Callable[[str], None] | None = None,
     convert: Callable[[dict[str, Any]], Any] | None = None,
+    max_line_bytes: int = MAX_LINE_BYTES,
+    max_bytes: int = MAX_LOG_BYTES,
 ) -> Iterator[tuple[int, Any]]:
     """Yield ``(line number, object)`` for every good line of a JSON Lines log.
 
@@ -57,12 +74,37 @@ def iter_objects(
     instead of the dict (``None`` results are counted as unknown types and skipped). A damaged
     line is held back one step: if it turns out to be the last line it is reported as a cut-off
     tail, otherwise as a skipped line (or raised, with ``strict``).
+
+    Raises :class:`LogFormatError` (``file:line: ...``) for a line longer than
+    ``max_line_bytes`` or a file longer than ``max_bytes``; both are read in bounded pieces.
     """
     p = Path(path)
     rep = report if report is not None else LogReport(str(p))
-    with _open_text(p) as fh:
+    with _open_bytes(p) as fh:
         pending: tuple[int, str] | None = None  # hold one bad line back: it may be the tail
-        for lineno, raw in enumerate(fh, start=1):
+        total = 0
+        lineno = 0
+        while True:
+            # readline with a limit: a "line" without an end (/dev/zero, a binary file) is cut
+            # at the limit instead of being read whole.
+            try:
+                chunk = fh.readline(max_line_bytes + 1)
+            except OSError as e:
+                raise LogFormatError(f"{p}:{lineno + 1}: cannot read ({e.strerror or e})") from e
+            if not chunk:
+                break
+            lineno += 1
+            total += len(chunk)
+            if len(chunk) > max_line_bytes:
+                raise LogFormatError(
+                    f"{p}:{lineno}: line longer than {max_line_bytes} bytes; not a JSON Lines log?"
+                )
+            if total > max_bytes:
+                raise LogFormatError(
+                    f"{p}:{lineno}: log larger than {max_bytes} bytes; split it (rotated session "
+                    "parts can be given one after another)"
+                )
+            raw = chunk.decode("utf-8", errors="replace")
             rep.lines = lineno
             if pending is not None:
                 _skip(rep, p, *pending, strict=strict, warn=warn)
@@ -72,15 +114,19 @@ def iter_objects(
                 continue
             try:
                 obj = json.loads(line)
-            except json.JSONDecodeError as e:
+            except RecursionError:  # [[[[... nested deeper than the parser's stack
+                pending = (lineno, "not valid JSON (nested too deeply)")
+                continue
+            except ValueError as e:  # JSONDecodeError, or an integer too long to convert
                 ended = raw.endswith("\n")
-                pending = (lineno, f"not valid JSON ({e.msg})" + ("" if ended else " [no newline]"))
+                why = e.msg if isinstance(e, json.JSONDecodeError) else str(e).split(";")[0]
+                pending = (lineno, f"not valid JSON ({why})" + ("" if ended else " [no newline]"))
                 continue
             if not isinstance(obj, dict):
                 pending = (lineno, "not a JSON object")
                 continue
             t = obj.get("t")
-            if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t):
+            if isinstance(t, bool) or not isinstance(t, int | float) or not _finite(t):
                 pending = (lineno, "time 't' is missing or not a finite number")
                 continue
             item: Any = obj
@@ -117,6 +163,13 @@ def iter_log(
     """
     for _, rec in iter_objects(path, strict=strict, report=report, warn=warn, convert=record_from_dict):
         yield rec
+
+
+def _finite(v: int | float) -> bool:
+    try:
+        return math.isfinite(v)
+    except OverflowError:  # an integer too large for a float is no time either
+        return False
 
 
 def _skip(rep: LogReport, p: Path, lineno: int, reason: str, *, strict: bool, warn) -> None:

@@ -20,7 +20,14 @@ from scipy import ndimage
 
 from uwbnav.errors import MapError
 from uwbnav.planning.inflation import inflate
-from uwbnav.planning.mapfile import _number, _read_yaml, parse_anchors, parse_destinations, save_map
+from uwbnav.planning.mapfile import (
+    _number,
+    _read_yaml,
+    check_geometry,
+    parse_anchors,
+    parse_destinations,
+    save_map,
+)
 from uwbnav.planning.navmap import Destination, NavMap
 from uwbnav.planning.params import PlanningParams
 
@@ -90,6 +97,13 @@ class Layout:
         origin = doc.get("origin", [0.0, 0.0])
         if not (isinstance(origin, list) and len(origin) == 2 and all(_is_num(v) for v in origin)):
             raise MapError(f"{src}: field 'origin' must be [x, y] in metres, got {origin!r}")
+        # Before rendering: a wrong resolution must not allocate a gigantic grid first.
+        check_geometry(
+            src,
+            float(res),
+            (float(origin[0]), float(origin[1])),
+            (math.ceil(float(size[1]) / res), math.ceil(float(size[0]) / res)),
+        )
         furniture = []
         items = doc.get("furniture", [])
         if not isinstance(items, list):

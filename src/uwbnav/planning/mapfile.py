@@ -6,6 +6,7 @@ naming the file and the field, so an admin can fix the file without reading code
 
 from __future__ import annotations
 
+import io
 import math
 import re
 from pathlib import Path
@@ -18,6 +19,58 @@ from uwbnav.errors import MapError
 from uwbnav.planning.navmap import Destination, NavMap
 
 SIDECAR_SUFFIX = ".nav.yaml"
+
+# Bounds on what a map may be (maps/README.md). A map outside them is a typo or the wrong file,
+# and accepting it gives plausible-looking nonsense (a 78,502 km route) or eats the Pi's memory.
+#: Metres per cell. Finer than 1 cm is no real floor plan; coarser than 0.5 m cannot show a
+#: 0.9 m doorway as more than one cell, so the walker's clearance cannot be planned.
+MIN_RESOLUTION_M = 0.01
+MAX_RESOLUTION_M = 0.5
+#: Cells in the grid: 16 M is a 400 x 400 m floor at 0.1 m (the planner's arrays then take
+#: ~1 GB; the bundled 40 m clinic has 160 k cells).
+MAX_CELLS = 16_000_000
+#: Width or height of the map in metres: a building, not a city.
+MAX_EXTENT_M = 2000.0
+#: |origin| and destination / anchor coordinates, metres.
+MAX_COORD_M = 100_000.0
+#: Map YAML and sidecar files (text): a hand-written file is a few kB.
+MAX_YAML_BYTES = 1 << 20
+#: Map images and text grids: a 4000 x 4000 PGM is 16 MB.
+MAX_IMAGE_BYTES = 64 << 20
+
+
+def check_geometry(
+    where: str | Path, resolution: float, origin: tuple[float, float], shape: tuple[int, int]
+) -> None:
+    """Raise :class:`MapError` naming ``where`` unless resolution, origin and size are plausible."""
+    if not (math.isfinite(resolution) and MIN_RESOLUTION_M <= resolution <= MAX_RESOLUTION_M):
+        raise MapError(
+            f"{where}: resolution {resolution} m per cell is outside {MIN_RESOLUTION_M} .. {MAX_RESOLUTION_M}"
+        )
+    if not all(math.isfinite(v) and abs(v) <= MAX_COORD_M for v in origin):
+        raise MapError(f"{where}: origin {list(origin)} must be within ±{MAX_COORD_M:g} m")
+    rows, cols = shape
+    if rows * cols > MAX_CELLS:
+        raise MapError(
+            f"{where}: {cols} x {rows} cells is more than {MAX_CELLS} (a 400 x 400 m floor at 0.1 m)"
+        )
+    if max(rows, cols) * resolution > MAX_EXTENT_M:
+        raise MapError(
+            f"{where}: the map is {cols * resolution:g} x {rows * resolution:g} m, more than "
+            f"{MAX_EXTENT_M:g} m across (wrong resolution?)"
+        )
+
+
+def _read_bounded(p: Path, limit: int) -> bytes:
+    """The bytes of ``p``, refusing (MapError) a file larger than ``limit`` without reading it all."""
+    try:
+        with p.open("rb") as fh:
+            data = fh.read(limit + 1)
+    except OSError as e:
+        raise MapError(f"{p}: cannot read: {e.strerror or e}") from e
+    if len(data) > limit:
+        raise MapError(f"{p}: larger than {limit} bytes; not a map file?")
+    return data
 
 
 def sidecar_path(map_path: Path) -> Path:
@@ -49,12 +102,15 @@ def load_map(path: str | Path) -> NavMap:
 
 
 def _read_yaml(p: Path) -> dict[str, Any]:
+    data = _read_bounded(p, MAX_YAML_BYTES)
     try:
-        doc = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as e:
+        doc = yaml.safe_load(data.decode("utf-8"))
+    except UnicodeDecodeError as e:
         raise MapError(f"{p}: cannot read: {e}") from e
     except yaml.YAMLError as e:
         raise MapError(f"{p}: not valid YAML: {str(e).splitlines()[0]}") from e
+    except RecursionError:
+        raise MapError(f"{p}: not valid YAML: nested too deeply") from None
     if not isinstance(doc, dict):
         raise MapError(f"{p}: expected a mapping of keys at the top level")
     return doc
@@ -79,8 +135,10 @@ def _load_ros(p: Path, doc: dict[str, Any]) -> tuple[np.ndarray, float, tuple[fl
     if not isinstance(image, str) or not image:
         raise MapError(f"{p}: missing field 'image' (the PGM/PNG file beside the YAML)")
     resolution = _number(doc, "resolution", p)
-    if resolution <= 0:
-        raise MapError(f"{p}: field 'resolution' must be > 0 m per cell, got {resolution}")
+    if not MIN_RESOLUTION_M <= resolution <= MAX_RESOLUTION_M:
+        raise MapError(
+            f"{p}: field 'resolution' must be {MIN_RESOLUTION_M} .. {MAX_RESOLUTION_M} m per cell, got {resolution}"
+        )
     origin = doc.get("origin")
     if (
         not isinstance(origin, list)
@@ -106,6 +164,7 @@ def _load_ros(p: Path, doc: dict[str, Any]) -> tuple[np.ndarray, float, tuple[fl
     if not img_path.is_file():
         raise MapError(f"{p}: field 'image': file {img_path} not found")
     values, maxval = read_image(img_path)
+    check_geometry(p, resolution, (float(origin[0]), float(origin[1])), values.shape[:2])
     if mode == "raw":
         # Raw mode stores occupancy 0..100 directly; anything else (255) is unknown.
         known = values <= 100
@@ -129,9 +188,15 @@ def read_image(path: Path) -> tuple[np.ndarray, float]:
     if suffix == ".png":
         import matplotlib.image as mpimg
 
+        data = _read_bounded(path, MAX_IMAGE_BYTES)
+        # Size from the IHDR chunk before decoding: a small PNG can inflate to gigabytes.
+        if len(data) >= 24 and data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR":
+            width, height = int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+            if width * height > MAX_CELLS:
+                raise MapError(f"{path}: PNG is {width} x {height} pixels, more than {MAX_CELLS} cells")
         try:
-            img = np.asarray(mpimg.imread(str(path)), dtype=np.float64)
-        except (OSError, ValueError, SyntaxError) as e:
+            img = np.asarray(mpimg.imread(io.BytesIO(data), format="png"), dtype=np.float64)
+        except Exception as e:  # Pillow raises its own classes (DecompressionBombError, ...)
             raise MapError(f"{path}: cannot read PNG: {e}") from e
         if img.ndim == 3:
             img = img[..., :3].mean(axis=2)
@@ -145,10 +210,7 @@ _PGM_TOKEN = re.compile(rb"\s*(?:#[^\n]*\n\s*)*(\S+)")
 
 
 def _read_pgm(path: Path) -> tuple[np.ndarray, float]:
-    try:
-        data = path.read_bytes()
-    except OSError as e:
-        raise MapError(f"{path}: cannot read: {e}") from e
+    data = _read_bounded(path, MAX_IMAGE_BYTES)
     pos = 0
     tokens: list[bytes] = []
     for _ in range(4):
@@ -166,6 +228,8 @@ def _read_pgm(path: Path) -> tuple[np.ndarray, float]:
         raise MapError(f"{path}: bad PGM header (width, height, maxval): {e}") from e
     if width < 1 or height < 1 or not (1 <= maxval <= 65535):
         raise MapError(f"{path}: bad PGM size {width}x{height} or maxval {maxval}")
+    if width * height > MAX_CELLS:
+        raise MapError(f"{path}: PGM is {width} x {height} pixels, more than {MAX_CELLS} cells")
     if magic == b"P5":
         pos += 1  # exactly one whitespace byte separates the header from the raster
         dtype = np.dtype(">u2") if maxval > 255 else np.dtype(np.uint8)
@@ -232,8 +296,8 @@ def save_map(nav: NavMap, directory: str | Path, name: str) -> Path:
 
 def _load_text_grid(p: Path) -> tuple[np.ndarray, float, tuple[float, float]]:
     try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
+        text = _read_bounded(p, MAX_IMAGE_BYTES).decode("utf-8")
+    except UnicodeDecodeError as e:
         raise MapError(f"{p}: cannot read: {e}") from e
     resolution = 0.1
     origin = (0.0, 0.0)
@@ -266,11 +330,17 @@ def _load_text_grid(p: Path) -> tuple[np.ndarray, float, tuple[float, float]]:
             )
         if rows and len(line) != len(rows[0]):
             raise MapError(f"{p}:{lineno}: row has {len(line)} cells, the first row has {len(rows[0])}")
+        if (len(rows) + 1) * len(line) > MAX_CELLS:
+            raise MapError(f"{p}:{lineno}: the text grid has more than {MAX_CELLS} cells")
         rows.append([ch != "." for ch in line])
     if not rows:
         raise MapError(f"{p}: the text grid has no rows")
-    if not (math.isfinite(resolution) and resolution > 0):
-        raise MapError(f"{p}: header field 'resolution' must be > 0, got {resolution}")
+    if not (math.isfinite(resolution) and MIN_RESOLUTION_M <= resolution <= MAX_RESOLUTION_M):
+        raise MapError(
+            f"{p}: header field 'resolution' must be {MIN_RESOLUTION_M} .. {MAX_RESOLUTION_M} m per cell, "
+            f"got {resolution}"
+        )
+    check_geometry(p, resolution, origin, (len(rows), len(rows[0])))
     # First text line is the top of the plan.
     return np.array(rows[::-1], dtype=bool), resolution, origin
 
@@ -340,5 +410,9 @@ def parse_anchors(items: Any, where: Path) -> list[dict[str, Any]]:
         a["id"] = aid
         for k in ("x", "y", "z"):
             a[k] = _number(item, k, f"{where}: anchors[{i}]")
+            if abs(a[k]) > MAX_COORD_M:
+                raise MapError(
+                    f"{where}: anchors[{i}].{k} = {a[k]} is more than {MAX_COORD_M:g} m from the origin"
+                )
         out.append(a)
     return out
