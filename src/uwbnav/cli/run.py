@@ -11,6 +11,7 @@ import argparse
 import asyncio
 import logging
 import os
+import signal
 import sys
 import threading
 
@@ -65,6 +66,9 @@ def setup_daemon_logging(verbose: int) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load the config, build everything (failing early on bad input), then run until stopped."""
+    # Until the App's own handler is installed, a SIGHUP (reload) must not kill a starting
+    # daemon: its default action is to terminate.
+    signal.signal(signal.SIGHUP, signal.SIG_IGN)
     cfg = load_config(args.config)
     setup_daemon_logging(args.verbose)
     from uwbnav.daemon.wiring import build_app

@@ -107,6 +107,8 @@ class App:
         status_server: Any = None,
         stop_timeout_s: float = 1.5,
         supervisor: Supervisor | None = None,
+        watch_map: bool = True,
+        reloader: Any = None,
     ) -> None:
         self.nav = navigator
         self.specs = list(sources)
@@ -119,6 +121,12 @@ class App:
         self.tick_s = 1.0 / tick_hz
         self.ready_tone = ready_tone
         self.map_watcher = map_watcher
+        # The watcher also serves SIGHUP; it polls on its own only with map.watch.
+        self.watch_map = watch_map
+        self.reloader = reloader
+        self._reload_task: asyncio.Task[None] | None = None
+        self._reload_again = False
+        self.reloads = 0
         self.hub = hub
         self.status_server = status_server
         self.stop_timeout_s = stop_timeout_s
@@ -153,6 +161,11 @@ class App:
             with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
                 loop.add_signal_handler(sig, self.request_stop, signal.Signals(sig).name)
                 installed.append(sig)
+        # SIGHUP = reload, never stop (the daemon convention; systemd counts a SIGHUP death as
+        # a clean exit, so Restart=on-failure would not even bring the helmet back).
+        with contextlib.suppress(NotImplementedError, RuntimeError, ValueError, AttributeError):
+            loop.add_signal_handler(signal.SIGHUP, self.request_reload, "SIGHUP")
+            installed.append(signal.SIGHUP)
         try:
             now = self.clock()
             for spec in self.specs:
@@ -164,7 +177,7 @@ class App:
                 )
             self.supervisor.spawn("tick", self._tick_loop, restart="always")
             self.supervisor.spawn("fsync", self._fsync_loop, restart="always")
-            if self.map_watcher is not None:
+            if self.map_watcher is not None and self.watch_map:
                 self.supervisor.spawn("mapwatch", self._map_loop, restart="always")
             # Pre-rendering speech can take seconds on a first boot: a stop request meanwhile
             # must not wait for it (systemd's TimeoutStopSec, the wearer's patience).
@@ -177,6 +190,48 @@ class App:
             for sig in installed:
                 loop.remove_signal_handler(sig)
         return 0
+
+    def request_reload(self, reason: str = "SIGHUP") -> None:
+        """Re-read the map and the config (the SIGHUP handler); a reload running now runs once more."""
+        if self._stop is None or self._stop.is_set():
+            return
+        if self._reload_task is not None and not self._reload_task.done():
+            self._reload_again = True
+            return
+        self._reload_task = asyncio.ensure_future(self._reload(reason))
+        self._bg.add(self._reload_task)
+        self._reload_task.add_done_callback(self._bg.discard)
+
+    async def _reload(self, reason: str) -> None:
+        while True:
+            self._reload_again = False
+            try:
+                await self._reload_once(reason)
+            except Exception:  # a reload must never take the daemon down
+                log.exception("%s: reload failed; running on as before", reason)
+            if not self._reload_again:
+                return
+
+    async def _reload_once(self, reason: str) -> None:
+        self.reloads += 1
+        log.info("%s: reloading the map and the config", reason)
+        self.notifier.status("reloading")
+        map_state = "no map watcher"
+        if self.map_watcher is not None:
+            change = await asyncio.to_thread(self.map_watcher.check_now)
+            if change is None:
+                map_state = "unchanged"
+                log.info("%s: map %s unchanged", reason, self.map_watcher.map_path)
+            else:
+                map_state = "reloaded" if change.accepted else "rejected"
+                self._on_map_change(change)
+        line: dict[str, Any] = {"t": self._now(), "type": "reload", "reason": reason, "map": map_state}
+        if self.reloader is not None:
+            res, new = await asyncio.to_thread(self.reloader.check)
+            self.reloader.apply(self, res, new)
+            line.update(res.to_line())
+        self.recorder.write_line(line)
+        self.notifier.status("ready" if self.ready else "starting")
 
     async def _unless_stopped(self, coro: Any) -> bool:
         """Run ``coro`` unless a stop is requested first (then cancel it); True if it completed."""

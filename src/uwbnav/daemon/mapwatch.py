@@ -68,7 +68,9 @@ def content_hash(files: Iterable[Path]) -> str:
     for p in files:
         h.update(p.name.encode("utf-8") + b"\0")
         try:
-            h.update(p.read_bytes())
+            with p.open("rb") as fh:  # in pieces: a big stray file in the folder costs no memory
+                for block in iter(lambda fh=fh: fh.read(1 << 20), b""):
+                    h.update(block)
         except OSError:
             h.update(b"<missing>")
         h.update(b"\0")
@@ -107,9 +109,23 @@ class MapWatcher:
             return None
         self._pending = None
         self._seen = sig
+        return self._load_if_changed(retry_rejected=False)
+
+    def check_now(self) -> MapChange | None:
+        """Re-read the files at once (SIGHUP): a change, or None when the contents are the same.
+
+        Unlike :meth:`poll` there is no wait for the files to settle (the admin asked), and a map
+        rejected before is tried again (it may depend on files the signature does not cover).
+        Blocking file I/O: run it off the event loop.
+        """
+        self._pending = None
+        self._seen = signature(self._current_files())
+        return self._load_if_changed(retry_rejected=True)
+
+    def _load_if_changed(self, *, retry_rejected: bool) -> MapChange | None:
         files = self._current_files()
         sha = content_hash(files)
-        if sha == self.sha256 or sha == self._rejected_sha:
+        if sha == self.sha256 or (sha == self._rejected_sha and not retry_rejected):
             return None
         try:
             navmap = self.loader(self.map_path)

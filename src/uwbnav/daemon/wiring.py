@@ -362,6 +362,7 @@ def uses_sim(cfg: Config) -> bool:
 def build_app(cfg: Config, *, clock: AppClock | None = None, notifier: Any = None) -> App:
     """Everything ``uwbnav run`` needs, built and validated before anything starts."""
     from uwbnav.daemon.mapwatch import MapWatcher
+    from uwbnav.daemon.reload import Reloader
     from uwbnav.logs.recorder import SessionRecorder
     from uwbnav.planning import load_map
 
@@ -379,11 +380,8 @@ def build_app(cfg: Config, *, clock: AppClock | None = None, notifier: Any = Non
         if cfg.sim.speed != 1.0:
             app_clock = daemon_sources.session(cfg).clock
     specs = source_specs(cfg, app_clock)
-    watcher = (
-        MapWatcher(cfg.map.path, load_map, navmap=navmap, interval_s=cfg.map.watch_interval_s)
-        if cfg.map.watch
-        else None
-    )
+    # Built even without map.watch: SIGHUP re-reads the map through it.
+    watcher = MapWatcher(cfg.map.path, load_map, navmap=navmap, interval_s=cfg.map.watch_interval_s)
     hub = server = None
     if cfg.status_page.enabled:
         hub, server = _status_page(cfg, navmap, getattr(nav.planner, "inflated", None))
@@ -410,6 +408,8 @@ def build_app(cfg: Config, *, clock: AppClock | None = None, notifier: Any = Non
         hub=hub,
         status_server=server,
         stop_timeout_s=cfg.daemon.stop_timeout_s,
+        watch_map=cfg.map.watch,
+        reloader=Reloader(cfg),
     )
     return app
 
