@@ -79,8 +79,8 @@ def test_a_write_error_is_survived(tmp_path, caplog):
     for i in range(3):
         rec.write(Range(float(i), "A1", 1.0))
         rec.sync()
-    assert rec.dropped >= 1
-    assert "continuing without a log" in caplog.text
+    assert rec.pending >= 1 and rec.dropped == 0  # kept for when the log can be written again
+    assert "keeping up to" in caplog.text
     rec.close()
 
 
@@ -95,8 +95,9 @@ def test_an_unwritable_log_directory_means_no_log_not_no_daemon(tmp_path, caplog
     assert rec.begin_sync() is None
     rec.sync()
     rec.rotate()
+    assert rec.pending == 2
     rec.close()
-    assert rec.dropped == 2
+    assert rec.dropped == 2 and rec.pending == 0  # still not writable at close: counted as lost
 
 
 def test_values_json_has_no_type_for_are_converted_not_fatal(tmp_path):
@@ -120,8 +121,8 @@ def test_a_failed_rotation_keeps_the_daemon_running(tmp_path, monkeypatch, caplo
     monkeypatch.setattr(SessionRecorder, "_open_part", card_gone)
     for i in range(30):  # crosses max_file_bytes: the rotation fails
         rec.write(Range(i * 0.1, "A1", 1.0))
-    assert not rec.enabled and rec.dropped > 0
-    assert "continuing without a log" in caplog.text
+    assert not rec.enabled and rec.pending > 0
+    assert "keeping up to" in caplog.text
     rec.close()
     # what was written before the failure is intact and readable
     recs, report = read_log(rec.paths[0])

@@ -31,7 +31,7 @@ def test_remote_host_without_token_is_exit_2(tmp_path):
     s = tmp_path / "s.jsonl"
     write_session(s, walk_records(duration_s=1.0))
     r = _view(str(s), "--host", "0.0.0.0", "--port", "0")
-    assert r.returncode == 2 and "allow_remote" in r.stderr
+    assert r.returncode == 2 and "--host" in r.stderr and "--allow-remote" in r.stderr
 
 
 def test_load_session_skips_damage_and_keeps_order(tmp_path):

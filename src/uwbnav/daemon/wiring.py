@@ -426,6 +426,7 @@ def _status_page(cfg: Config, navmap: Any, inflated: Any) -> tuple[Any, Any]:
         port=sp.port,
         token=sp.token or None,
         allow_remote=sp.allow_remote,
+        names={k: f"{cfg.path}: status_page.{k}" for k in ("host", "port", "token", "allow_remote")},
     )
     return hub, server
 

@@ -9,19 +9,28 @@ Durability: the file is line-buffered (each line reaches the kernel when written
 :meth:`SessionRecorder.sync` fsyncs it; the daemon calls it at least once a second, so a crash
 loses nothing and a power cut at most the last second. A part that grows past ``max_file_bytes``
 is closed and the next one opened; after each rotation the oldest session files in the
-directory are deleted until the directory holds at most ``max_total_bytes``. A write error (full
-or removed SD card) is logged once and the recorder keeps going without a log: guidance matters
-more than the black box.
+directory are deleted until the directory holds at most ``max_total_bytes``.
+
+A write error (full or removed SD card, EMFILE while something else holds every descriptor) is
+logged once and never stops guidance, and the black box does not give up on it either: lines
+are kept in memory (at most :data:`MAX_PENDING_LINES`, ~a minute of a busy session) and the
+recorder tries to open a new part with capped backoff (:data:`RETRY_MIN_S` doubling to
+:data:`RETRY_MAX_S`). When it succeeds the kept lines are written first, after a ``log`` line
+saying what happened (``{"type": "log", "state": "resumed", "error", "kept", "dropped",
+"dropped_from_t", "dropped_to_t"}``); lines that did not fit are counted in ``dropped``, never
+silently lost.
 """
 
 from __future__ import annotations
 
 import contextlib
 import datetime as dt
+import errno
 import json
 import logging
 import os
 import time
+from collections import deque
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +44,14 @@ MAX_FILE_BYTES = 20_000_000
 MAX_TOTAL_BYTES = 500_000_000
 #: The requirement: a power cut loses at most the last second.
 FSYNC_INTERVAL_S = 1.0
+#: Lines kept in memory while the file cannot be written: ~60 s of a busy helmet (~150 lines/s,
+#: ~100 bytes each: ~1 MB), long enough for a descriptor flood to be cut off or a card to be
+#: reseated, bounded so an outage that lasts cannot grow the daemon.
+MAX_PENDING_LINES = 10_000
+#: Reopen attempts after a write error: soon (EMFILE clears as fast as the flood is cut off),
+#: then every few seconds (an open() on a dead card is cheap).
+RETRY_MIN_S = 0.5
+RETRY_MAX_S = 5.0
 
 PREFIX = "session-"
 SUFFIX = ".jsonl"
@@ -101,6 +118,13 @@ class SessionRecorder:
         self._last_sync = time.monotonic()
         self._last_t = 0.0
         self._failed = False
+        self.max_pending_lines = MAX_PENDING_LINES
+        self._pending: deque[str] = deque()  # lines waiting for the file to come back
+        self._error = ""
+        self._retry_at = 0.0
+        self._retry_s = RETRY_MIN_S
+        self._dropped_t: tuple[float, float] | None = None  # t range of the dropped lines
+        self.reopened = 0
         self._stem = session_stem(self.started)
         try:
             self.log_dir.mkdir(parents=True, exist_ok=True)
@@ -111,10 +135,14 @@ class SessionRecorder:
             # the black box, and say so loudly (``uwbnav check`` reports it too).
             self._failed = True
             self._fh = None
+            self._error = _errname(e)
+            self._retry_at = time.monotonic() + self._retry_s
             log.error(
-                "session log directory %s is not writable (%s); running WITHOUT a session log",
+                "session log directory %s is not writable (%s); running WITHOUT a session log "
+                "(keeping up to %d lines in memory and retrying)",
                 self.log_dir,
                 e.strerror or e,
+                self.max_pending_lines,
             )
         else:
             self.enforce_cap()
@@ -164,29 +192,110 @@ class SessionRecorder:
         if self._size >= self.max_file_bytes:
             self.rotate()
 
+    @property
+    def pending(self) -> int:
+        """Lines kept in memory, waiting for the file to be writable again."""
+        return len(self._pending)
+
     def _write_text(self, line: str) -> None:
         if self._fh is None:
-            self.dropped += 1
-            return
+            if self._failed and time.monotonic() >= self._retry_at:
+                self._reopen()
+            if self._fh is None:
+                self._keep(line)
+                return
+        if not self._raw_write(line):
+            self._keep(line)
+
+    def _raw_write(self, line: str) -> bool:
         data = line + "\n"
         try:
             self._fh.write(data)
         except OSError as e:
             self._fail(e)
-            return
+            return False
         self._size += len(data.encode("utf-8"))
         self.lines += 1
         self._dirty = True
+        return True
+
+    def _keep(self, line: str) -> None:
+        if not self._failed:  # closed on purpose (after close()): nothing to wait for
+            self.dropped += 1
+            return
+        if len(self._pending) < self.max_pending_lines:
+            self._pending.append(line)
+            return
+        self.dropped += 1
+        t = _t_of(line)
+        if t is not None:
+            lo = self._dropped_t[0] if self._dropped_t else t
+            self._dropped_t = (lo, t)
 
     def _fail(self, e: OSError) -> None:
         if not self._failed:
-            log.error("session log %s: write failed (%s); continuing without a log", self.path, e)
+            log.error(
+                "session log %s: write failed (%s); keeping up to %d lines in memory and reopening "
+                "the log as soon as it can be written",
+                self.path,
+                e.strerror or e,
+                self.max_pending_lines,
+            )
+            self._error = _errname(e)
+            self._retry_s = RETRY_MIN_S
         self._failed = True
-        self.dropped += 1
+        self._retry_at = time.monotonic() + self._retry_s
+        self._retry_s = min(RETRY_MAX_S, self._retry_s * 2)
         if self._fh is not None:
             with contextlib.suppress(OSError):
                 self._fh.close()
         self._fh = None
+
+    def _reopen(self) -> None:
+        """Start a new part after a write error and write what was kept; on failure try later."""
+        try:
+            self.log_dir.mkdir(parents=True, exist_ok=True)
+            if not self.paths:
+                self._stem = self._unique_stem(self._stem)
+            self._failed = False  # _open_part writes the header through _write_text
+            self._open_part()
+        except OSError as e:
+            self._fh = None
+            self._failed = True
+            self._retry_at = time.monotonic() + self._retry_s
+            self._retry_s = min(RETRY_MAX_S, self._retry_s * 2)
+            log.debug("session log still not writable: %s", e)
+            return
+        if self._fh is None:  # the header write failed: _fail has scheduled the next try
+            return
+        kept, dropped, span = len(self._pending), self.dropped, self._dropped_t
+        note: dict[str, Any] = {
+            "t": self._last_t,
+            "type": "log",
+            "state": "resumed",
+            "error": self._error,
+            "kept": kept,
+            "dropped": dropped,
+        }
+        if span is not None:
+            note["dropped_from_t"], note["dropped_to_t"] = span
+        if not self._raw_write(dumps(note)):
+            return
+        while self._pending:
+            if not self._raw_write(self._pending[0]):  # failed again: the rest stays kept, in order
+                return
+            self._pending.popleft()
+        self.reopened += 1
+        self._retry_s = RETRY_MIN_S
+        self._dropped_t = None
+        log.warning(
+            "session log resumed in %s after %s: %d kept lines written, %d lines lost in all",
+            self.path,
+            self._error,
+            kept,
+            dropped,
+        )
+        self.enforce_cap()
 
     def rotate(self) -> None:
         """Close this part and start the next one, then enforce the disk cap."""
@@ -281,8 +390,15 @@ class SessionRecorder:
             log.info("deleted old session log %s (disk cap %d bytes)", p, self.max_total_bytes)
 
     def close(self) -> None:
-        """Fsync and close; idempotent."""
+        """Fsync and close; idempotent. A last reopen attempt first, if lines are still kept."""
+        if self._fh is None and self._failed and self._pending:
+            self._reopen()
         if self._fh is None:
+            if self._pending:
+                log.error("session log: %d kept lines could not be written at close", len(self._pending))
+                self.dropped += len(self._pending)
+                self._pending.clear()
+            self._failed = False
             return
         self.sync()
         try:
@@ -290,12 +406,29 @@ class SessionRecorder:
         except OSError as e:
             log.warning("closing session log %s: %s", self.path, e)
         self._fh = None
+        self._failed = False
 
     def __enter__(self) -> SessionRecorder:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _errname(e: OSError) -> str:
+    return errno.errorcode.get(e.errno or 0, "") or str(e.strerror or e)
+
+
+def _t_of(line: str) -> float | None:
+    # Only for the dropped-lines note: every line starts with {"t":<number>, as dumps() writes it.
+    head = line[:40]
+    if head.startswith('{"t":'):
+        num = head[5:].split(",", 1)[0]
+        try:
+            return float(num)
+        except ValueError:
+            return None
+    return None
 
 
 def _fsync_dir(path: Path) -> None:

@@ -26,6 +26,7 @@ import json
 import math
 import time
 from collections import deque
+from collections.abc import Callable
 from typing import Any
 
 from uwbnav.errors import ConfigError
@@ -42,6 +43,10 @@ SAYS_KEPT = 8
 EVENTS_PER_FRAME = 64
 # - distinct anchor ids / unknown record types held, against a source sending garbage ids.
 MAX_SLOTS = 64
+# - a browser that has not taken this many frames (queued + unacknowledged on the socket; 10 s
+#   of updates at 5 Hz, 50 s of heartbeats) is not reading: it is cut off and its slot freed.
+#   A slow phone that catches up within that is healed by a snapshot instead.
+MAX_BACKLOG_FRAMES = 50
 RATE_MAX_HZ = 50.0
 
 SAMPLE_KINDS = ("range", "fix", "heading")
@@ -95,15 +100,31 @@ def slim_fix(rec: dict[str, Any]) -> dict[str, Any]:
 
 
 class StatusClient:
-    """One connected browser: a bounded queue of encoded SSE frames (``None`` = end of stream)."""
+    """One connected browser: a bounded queue of encoded SSE frames (``None`` = end of stream).
 
-    __slots__ = ("dropped", "queue", "resync", "sent")
+    ``in_flight`` (set by the server) counts frames already written to the socket whose bytes
+    the browser has not acknowledged; ``drop`` (set by the server) cuts the connection. The
+    hub drops a client whose :meth:`backlog` reaches :data:`MAX_BACKLOG_FRAMES`.
+    """
+
+    __slots__ = ("drop", "dropped", "in_flight", "queue", "resync", "sent")
 
     def __init__(self, maxsize: int) -> None:
         self.queue: asyncio.Queue[bytes | None] = asyncio.Queue(maxsize=maxsize)
         self.dropped = 0
         self.sent = 0
         self.resync = False
+        self.in_flight: Callable[[], int] | None = None
+        self.drop: Callable[[], None] | None = None
+
+    def backlog(self) -> int:
+        """Frames this browser has not taken yet: queued here plus unacknowledged on the wire."""
+        n = self.queue.qsize()
+        if self.in_flight is not None:
+            # a socket that is going away has no backlog worth measuring
+            with contextlib.suppress(Exception):
+                n += self.in_flight()
+        return n
 
     async def get(self) -> bytes | None:
         """The next frame to write, or ``None`` when the hub closes the stream."""
@@ -162,6 +183,7 @@ class StatusHub:
         self._errors = 0
         self._events_overflow = 0
         self._slots_overflow = 0
+        self._clients_dropped = 0
 
     # ---- the daemon side ------------------------------------------------------------------
 
@@ -253,6 +275,7 @@ class StatusHub:
             "publish_errors": self._errors,
             "events_overflow": self._events_overflow,
             "slots_overflow": self._slots_overflow,
+            "clients_dropped_slow": self._clients_dropped,
         }
 
     # ---- state ----------------------------------------------------------------------------
@@ -298,6 +321,19 @@ class StatusHub:
         if self._pump_task is None or self._pump_task.done():
             self._pump_task = asyncio.get_running_loop().create_task(self._pump(), name="status-hub-pump")
         return client
+
+    def drop_client(self, client: StatusClient) -> None:
+        """Cut off a client that does not read (its connection is closed by ``client.drop``)."""
+        self._clients_dropped += 1
+        self._frames_dropped += client.queue.qsize()
+        self.unsubscribe(client)
+        drop = client.drop
+        client.drop = None
+        if drop is not None:
+            try:
+                drop()
+            except Exception:
+                self._errors += 1
 
     def unsubscribe(self, client: StatusClient) -> None:
         """Forget a client (its connection ended); idempotent."""
@@ -358,7 +394,10 @@ class StatusHub:
         frame = self._frame_bytes("update", body)
         snap: bytes | None = None
         reached = 0
-        for c in self._clients:
+        for c in list(self._clients):
+            if c.drop is not None and c.backlog() >= MAX_BACKLOG_FRAMES:
+                self.drop_client(c)
+                continue
             q = c.queue
             if c.resync:
                 # the client missed frames: a full snapshot replaces them once there is room

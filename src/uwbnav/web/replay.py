@@ -115,7 +115,14 @@ async def serve_session(
 ) -> None:
     """Serve ``records`` for replay until ``stop`` is set or SIGINT/SIGTERM arrives."""
     server = StatusServer(
-        StatusHub(), map_info, host=host, port=port, token=token, allow_remote=allow_remote, session=records
+        StatusHub(),
+        map_info,
+        host=host,
+        port=port,
+        token=token,
+        allow_remote=allow_remote,
+        session=records,
+        names={"host": "--host", "port": "--port", "token": "--token", "allow_remote": "--allow-remote"},
     )
     await server.start()
     stop = stop or asyncio.Event()

@@ -20,19 +20,26 @@ from __future__ import annotations
 import asyncio
 import base64
 import contextlib
+import fcntl
 import hashlib
 import hmac
 import ipaddress
 import logging
 import re
 import socket
+import struct
+import termios
+from collections import deque
+from collections.abc import Mapping
 from importlib import resources
 from typing import Any
 
 from aiohttp import web
 
 from uwbnav.errors import ConfigError
-from uwbnav.web.hub import StatusHub, encode_json
+from uwbnav.web import guard as guard_mod
+from uwbnav.web.guard import ConnectionGuard
+from uwbnav.web.hub import StatusClient, StatusHub, encode_json
 
 log = logging.getLogger(__name__)
 
@@ -40,6 +47,15 @@ MIN_TOKEN_LEN = 16
 # A write that cannot drain for this long means the browser is gone or stuck: drop it.
 WRITE_TIMEOUT_S = 10.0
 DEFAULT_MAX_CLIENTS = 16
+# One machine may hold this many streams (tabs); the rest of the slots stay for others.
+MAX_STREAMS_PER_PEER = 8
+# Slots full: a stream this far behind (frames) gives its slot to a new browser.
+EVICT_BACKLOG_FRAMES = 8
+# Kernel send buffer of a stream's socket (Linux doubles it): what the kernel may hold for a
+# browser that does not read stays small, so the backlog shows up in frames we can count.
+STREAM_SNDBUF = 16 * 1024
+#: How the messages name each option: config keys for the daemon, ``--options`` for ``view``.
+CONFIG_NAMES = {k: f"[status_page] {k}" for k in ("host", "port", "token", "allow_remote")}
 LOOPBACK_NAMES = frozenset({"localhost", "127.0.0.1", "::1"})
 _SCRIPT_RE = re.compile(r"<script>(.*?)</script>", re.S)
 
@@ -90,26 +106,32 @@ class StatusServer:
         allow_remote: bool = False,
         session: list[dict] | None = None,
         max_clients: int = DEFAULT_MAX_CLIENTS,
+        names: Mapping[str, str] | None = None,
+        max_connections: int = guard_mod.MAX_CONNECTIONS,
+        max_per_peer: int = guard_mod.MAX_PER_PEER,
+        header_timeout_s: float = guard_mod.HEADER_TIMEOUT_S,
+        idle_timeout_s: float = guard_mod.IDLE_TIMEOUT_S,
     ) -> None:
+        n = {**CONFIG_NAMES, **(names or {})}
         if not isinstance(host, str) or not host:
-            raise ConfigError(f"[status_page] host must be an interface address, got {host!r}")
+            raise ConfigError(f"{n['host']} must be an interface address, got {host!r}")
         if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
-            raise ConfigError(f"[status_page] port must be an integer 0..65535, got {port!r}")
+            raise ConfigError(f"{n['port']} must be an integer 0..65535, got {port!r}")
         if token is not None and (not isinstance(token, str) or len(token) < MIN_TOKEN_LEN):
             raise ConfigError(
-                f"[status_page] token must be a string of at least {MIN_TOKEN_LEN} characters "
+                f"{n['token']} must be a string of at least {MIN_TOKEN_LEN} characters "
                 "(make one with: python3 -c 'import secrets; print(secrets.token_urlsafe(24))')"
             )
         if token is not None and not token.isascii():
-            raise ConfigError("[status_page] token must be ASCII (it travels in URLs and headers)")
+            raise ConfigError(f"{n['token']} must be ASCII (it travels in URLs and headers)")
         if not is_loopback(host):
             if not allow_remote:
                 raise ConfigError(
-                    f"[status_page] host = {host!r} is not a loopback address; set allow_remote = true "
+                    f"{n['host']} = {host!r} is not a loopback address; set {n['allow_remote']} "
                     "and a token to serve the page to other machines"
                 )
             if token is None:
-                raise ConfigError(f"[status_page] host = {host!r} with allow_remote needs a token")
+                raise ConfigError(f"{n['host']} = {host!r} with allow_remote needs a token ({n['token']})")
         if not isinstance(map_info, dict):
             raise ConfigError(f"status page map_info must be a dict, got {type(map_info).__name__}")
         self.hub = hub
@@ -127,6 +149,16 @@ class StatusServer:
         self._page, self._csp = _load_page()
         self._allowed_hosts = LOOPBACK_NAMES | {host.lower()}
         self._streams: set[asyncio.Task[Any]] = set()
+        self._names = n
+        self._guard_args = {
+            "max_connections": max_connections,
+            "max_per_peer": max_per_peer,
+            "header_timeout_s": header_timeout_s,
+            "idle_timeout_s": idle_timeout_s,
+        }
+        self.guard: ConnectionGuard | None = None
+        self._stream_peers: dict[str, int] = {}
+        self._stream_clients: dict[StatusClient, str] = {}
 
     def _encode_map(self) -> None:
         self._map_bytes = encode_json({**self.map_info, "map_version": self.hub.map_version}).encode()
@@ -166,11 +198,23 @@ class StatusServer:
             app.router.add_get("/api/session", self._session)
         app.on_response_prepare.append(self._headers)
         sock = self._bind()
-        runner = web.AppRunner(app, access_log=None, handle_signals=False, shutdown_timeout=1.0)
+        runner = web.AppRunner(
+            app,
+            access_log=None,
+            handle_signals=False,
+            shutdown_timeout=1.0,
+            keepalive_timeout=self._guard_args["idle_timeout_s"],
+            # aiohttp's defaults (8190) made explicit: a request line or header is bounded.
+            max_line_size=8190,
+            max_field_size=8190,
+        )
         await runner.setup()
-        site = web.SockSite(runner, sock)
+        assert runner.server is not None
+        # Our own accept loop instead of a Site: it enforces the caps and timeouts and keeps
+        # accept errors to one line per burst (uwbnav.web.guard).
+        self.guard = ConnectionGuard(sock, runner.server, **self._guard_args)
         try:
-            await site.start()
+            self.guard.start()
         except BaseException:
             await runner.cleanup()
             sock.close()
@@ -183,7 +227,7 @@ class StatusServer:
         try:
             infos = socket.getaddrinfo(self.host, self._port_req, type=socket.SOCK_STREAM)
         except socket.gaierror as e:
-            raise ConfigError(f"[status_page] host = {self.host!r} cannot be resolved ({e})") from e
+            raise ConfigError(f"{self._names['host']} = {self.host!r} cannot be resolved ({e})") from e
         family, _, _, _, addr = infos[0]
         sock = socket.socket(family, socket.SOCK_STREAM)
         try:
@@ -194,8 +238,8 @@ class StatusServer:
         except OSError as e:
             sock.close()
             raise ConfigError(
-                f"[status_page] cannot listen on {self.host}:{self._port_req} ({e.strerror or e}); "
-                "choose another port or host"
+                f"{self._names['host']}/{self._names['port']}: cannot listen on {self.host}:{self._port_req} "
+                f"({e.strerror or e}); choose another port or host"
             ) from e
         return sock
 
@@ -212,6 +256,8 @@ class StatusServer:
             for task in stuck:
                 with contextlib.suppress(asyncio.CancelledError, Exception):
                     await task
+        if self.guard is not None:
+            await self.guard.close()
         await runner.cleanup()
 
     # ---- request handling -----------------------------------------------------------------
@@ -235,6 +281,17 @@ class StatusServer:
 
     @web.middleware
     async def _guard(self, request: web.Request, handler) -> web.StreamResponse:
+        # The headers are in: no header timeout from here; the idle one starts after the reply.
+        g, transport = self.guard, request.transport
+        if g is not None:
+            g.request_started(transport)
+        try:
+            return await self._checked(request, handler)
+        finally:
+            if g is not None:
+                g.request_finished(transport)
+
+    async def _checked(self, request: web.Request, handler) -> web.StreamResponse:
         if request.method not in ("GET", "HEAD"):
             raise web.HTTPMethodNotAllowed(request.method, ["GET", "HEAD"], text="read-only\n")
         if not self._authorised(request):
@@ -263,8 +320,16 @@ class StatusServer:
     async def _state(self, request: web.Request) -> web.Response:
         body = self.hub.snapshot()
         body["mode"] = "replay" if self.session is not None else "live"
-        body["stats"] = self.hub.stats
+        body["stats"] = self.stats
         return web.Response(text=encode_json(body), content_type="application/json")
+
+    @property
+    def stats(self) -> dict[str, int]:
+        """The hub's counters plus the connection guard's."""
+        out = dict(self.hub.stats)
+        if self.guard is not None:
+            out.update(self.guard.stats.as_dict())
+        return out
 
     async def _session(self, request: web.Request) -> web.Response:
         resp = web.Response(body=self._session_bytes, content_type="application/json")
@@ -274,15 +339,30 @@ class StatusServer:
     async def _stream(self, request: web.Request) -> web.StreamResponse:
         if self._runner is None:
             raise web.HTTPServiceUnavailable(text="shutting down\n")
-        if self.hub.stats["clients"] >= self.max_clients:
+        peer = str(request.remote or "?")
+        if self._stream_peers.get(peer, 0) >= MAX_STREAMS_PER_PEER and not self._evict_stalled(peer):
+            raise web.HTTPServiceUnavailable(
+                text="too many status page streams from this address\n", headers={"Retry-After": "10"}
+            )
+        if self.hub.stats["clients"] >= self.max_clients and not self._evict_stalled(None):
             raise web.HTTPServiceUnavailable(
                 text="too many status page clients\n", headers={"Retry-After": "10"}
             )
         resp = web.StreamResponse(
             headers={"Content-Type": "text/event-stream", "X-Accel-Buffering": "no"},
         )
+        transport = request.transport
+        sock = transport.get_extra_info("socket") if transport is not None else None
+        if sock is not None:
+            with contextlib.suppress(OSError):
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, STREAM_SNDBUF)
         await resp.prepare(request)
+        wire = _Wire(transport, sock, chunked=resp.chunked)
         client = self.hub.subscribe()
+        client.in_flight = wire.unacked_frames
+        client.drop = wire.abort
+        self._stream_clients[client] = peer
+        self._stream_peers[peer] = self._stream_peers.get(peer, 0) + 1
         task = asyncio.current_task()
         if task is not None:
             self._streams.add(task)
@@ -291,11 +371,76 @@ class StatusServer:
                 frame = await client.get()
                 if frame is None:
                     break
+                wire.wrote(len(frame))
                 await asyncio.wait_for(resp.write(frame), WRITE_TIMEOUT_S)
-        except (ConnectionError, TimeoutError):
-            pass  # the browser went away or stopped reading: nothing to report to anyone
+        except (ConnectionError, TimeoutError, RuntimeError):
+            pass  # the browser went away, stopped reading or was cut off: nothing to report
         finally:
             self.hub.unsubscribe(client)
+            self._stream_clients.pop(client, None)
+            left = self._stream_peers.get(peer, 1) - 1
+            if left > 0:
+                self._stream_peers[peer] = left
+            else:
+                self._stream_peers.pop(peer, None)
             if task is not None:
                 self._streams.discard(task)
         return resp
+
+    def _evict_stalled(self, peer: str | None) -> bool:
+        """Cut off the stream (of ``peer``, or anyone's) furthest behind, if it is stalled."""
+        cands = [c for c, p in self._stream_clients.items() if peer is None or p == peer]
+        if not cands:
+            return False
+        worst = max(cands, key=lambda c: c.backlog())
+        if worst.backlog() < EVICT_BACKLOG_FRAMES:
+            return False
+        log.info("status page: a stream %d frames behind gave its slot to a new one", worst.backlog())
+        self.hub.drop_client(worst)
+        self._stream_clients.pop(worst, None)
+        return True
+
+
+class _Wire:
+    """Frames written to one stream whose bytes the browser's TCP has not acknowledged yet.
+
+    The kernel reports unacknowledged bytes (``SIOCOUTQ``) and asyncio its own write buffer;
+    with the frame boundaries kept here that becomes a count of frames, so a browser that does
+    not read is measured in frames, not in however much the kernel buffers happen to absorb.
+    """
+
+    def __init__(self, transport: Any, sock: Any, *, chunked: bool) -> None:
+        self.transport = transport
+        self.fd = sock.fileno() if sock is not None else -1
+        self.chunked = chunked
+        self.total = 0
+        self.ends: deque[int] = deque()
+
+    def wrote(self, n: int) -> None:
+        """A frame of ``n`` bytes goes to the socket now (plus its chunk header and trailer)."""
+        if self.chunked:
+            n += len(f"{n:x}") + 4
+        self.total += n
+        self.ends.append(self.total)
+
+    def unacked_frames(self) -> int:
+        """How many written frames are not yet acknowledged by the browser."""
+        pending = 0
+        if self.transport is not None:
+            with contextlib.suppress(Exception):
+                pending += int(self.transport.get_write_buffer_size())
+        if self.fd >= 0:
+            try:
+                raw = fcntl.ioctl(self.fd, termios.TIOCOUTQ, b"\0\0\0\0")  # SIOCOUTQ
+                pending += struct.unpack("i", raw)[0]
+            except OSError:
+                pass
+        acked = self.total - pending
+        while self.ends and self.ends[0] <= acked:
+            self.ends.popleft()
+        return len(self.ends)
+
+    def abort(self) -> None:
+        """Close the connection at once, dropping what is still buffered for it."""
+        if self.transport is not None:
+            self.transport.abort()
