@@ -9,6 +9,11 @@ the loop latency every daemon timer and sensor read feels, including the guidanc
 ``App.handle`` takes per sensor record (positioning, guidance, session log and the hub's
 ``publish``) is reported beside it, and so is the publish cost alone in a tight loop.
 
+``abuse`` (issue 14): a real ``uwbnav run`` under 1,000 half-open connections and 50 stream
+readers that never read (:func:`abuse_figures`): tick spacing p99 under abuse vs idle (target
+within 5 %), whether a real client is still answered, descriptors / RSS / threads, and whether
+the session log is complete.
+
 The figure of merit is ``latency_ratio_5_vs_0`` (median window mean with 5 clients over the one
 with none; target <= 1.10). Windows alternate because timer noise on a desktop or a Pi is of the
 same order as the effect measured. The clients run on the same machine here, at nice 19 so that
@@ -20,6 +25,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import itertools
 import math
 import multiprocessing as mp
 import os
@@ -244,4 +250,137 @@ def run(quick: bool = False) -> dict:
     )
     out["target_ratio"] = 1.10
     out["publish_errors"] = final["publish_errors"] + final["records_rejected"]
+    out["abuse"] = abuse_figures(quick)
     return out
+
+
+# ---------------------------------------------------------------------------- abuse (issue 14)
+
+#: The full-size abuse figure: 1,000 half-open connections and 50 stream readers that never read.
+ABUSE_HALF_OPEN = 1000
+ABUSE_IDLE_READERS = 50
+
+
+def _proc_sample(pid: int) -> dict[str, int]:
+    st: dict[str, str] = {}
+    with open(f"/proc/{pid}/status") as fh:
+        for line in fh:
+            k, _, v = line.partition(":")
+            st[k] = v.strip()
+    return {
+        "fds": len(os.listdir(f"/proc/{pid}/fd")),
+        "rss_kb": int(st["VmRSS"].split()[0]),
+        "threads": int(st["Threads"]),
+    }
+
+
+def _tick_p(ticks: list[float], lo: float, hi: float, q: float) -> float:
+    ts = [t for t in ticks if lo <= t <= hi]
+    gaps = sorted(b - a for a, b in itertools.pairwise(ts))
+    return 1000.0 * gaps[int(q * (len(gaps) - 1))] if gaps else math.nan
+
+
+def abuse_figures(quick: bool = False) -> dict[str, Any]:
+    """A real ``uwbnav run`` (examples/sim.toml, page on): tick spacing idle vs under a flood.
+
+    An idle window, then ``ABUSE_HALF_OPEN`` half-open connections and ``ABUSE_IDLE_READERS``
+    non-reading stream clients held for a window while a legitimate client asks ``/api/state``
+    every 0.5 s. Tick spacing comes from the session log's own ``tick`` lines (the daemon's
+    clock); descriptors, RSS and threads from ``/proc`` (Linux).
+    """
+    import json
+    import signal
+    import subprocess
+    import sys
+    import urllib.request
+
+    half_open, readers = (200, 10) if quick else (ABUSE_HALF_OPEN, ABUSE_IDLE_READERS)
+    idle_s, abuse_s = (4.0, 6.0) if quick else (15.0, 30.0)
+    repo = Path(__file__).resolve().parents[3]
+    with tempfile.TemporaryDirectory(prefix="uwbnav-bench-abuse-") as tmp:
+        work = Path(tmp)
+        port = _free_port()
+        cfg = work / "sim.toml"
+        text = (repo / "examples" / "sim.toml").read_text()
+        text = text.replace("../maps/lab/lab.yaml", str(repo / "maps" / "lab" / "lab.yaml"))
+        cfg.write_text(text + f"\n[status_page]\nenabled = true\nport = {port}\n")
+        env = dict(os.environ, STATE_DIRECTORY=str(work / "state"), LOGS_DIRECTORY=str(work / "logs"))
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "uwbnav", "run", "--config", str(cfg)],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        held: list[socket.socket] = []
+        try:
+            t0 = time.monotonic()
+            time.sleep(3.0 + idle_s)  # start-up, then the idle window
+            idle = _proc_sample(proc.pid)
+            t_abuse = time.monotonic() - t0
+
+            def hold(data: bytes) -> None:
+                s = socket.socket()
+                s.settimeout(3)
+                try:
+                    s.connect(("127.0.0.1", port))
+                    s.sendall(data)
+                    held.append(s)
+                except OSError:
+                    s.close()
+
+            for _ in range(readers):
+                hold(b"GET /api/stream HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
+            time.sleep(0.5)  # the streams are up (requests in progress) before the flood
+            for _ in range(half_open):
+                hold(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: ")
+            peak = dict(idle)
+            stats: dict[str, Any] = {}
+            asked = answered = 0
+            end = time.monotonic() + abuse_s
+            while time.monotonic() < end:
+                s = _proc_sample(proc.pid)
+                peak = {k: max(peak[k], s[k]) for k in peak}
+                asked += 1
+                with (
+                    contextlib.suppress(OSError, ValueError),
+                    urllib.request.urlopen(f"http://127.0.0.1:{port}/api/state", timeout=5) as r,
+                ):
+                    stats = json.loads(r.read())["stats"]
+                    answered += 1
+                time.sleep(0.5)
+            t_end = time.monotonic() - t0
+        finally:
+            for s in held:
+                with contextlib.suppress(OSError):
+                    s.close()
+            proc.send_signal(signal.SIGTERM)
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                proc.wait(10)
+            if proc.poll() is None:
+                proc.kill()
+        logs = sorted((work / "logs").glob("session-*.jsonl"))
+        lines = [json.loads(x) for x in logs[-1].read_text().splitlines()] if logs else []
+    ticks = [x["t"] for x in lines if x.get("type") == "tick"]
+    # The App clock starts ~at process start; the windows are on the same clock, give or take
+    # the start-up, so each window is trimmed by 1 s at both ends.
+    idle_p99 = _tick_p(ticks, 3.0, t_abuse - 1.0, 0.99)
+    abuse_p99 = _tick_p(ticks, t_abuse + 1.0, t_end - 1.0, 0.99)
+    return {
+        "half_open": half_open,
+        "idle_readers": readers,
+        "tick_p99_idle_ms": round(idle_p99, 2),
+        "tick_p99_abuse_ms": round(abuse_p99, 2),
+        "tick_p99_ratio": round(abuse_p99 / idle_p99, 4) if idle_p99 > 0 else math.nan,
+        "target_ratio": 1.05,
+        "legit_answered": answered,
+        "legit_asked": asked,
+        "fds_idle": idle["fds"],
+        "fds_peak": peak["fds"],
+        "rss_mb_idle": round(idle["rss_kb"] / 1024, 1),
+        "rss_mb_peak": round(peak["rss_kb"] / 1024, 1),
+        "threads_peak": peak["threads"],
+        "log_complete": bool(lines) and lines[-1].get("detail") == "SIGTERM",
+        "conn_evicted": stats.get("conn_evicted", 0) if answered else 0,
+        "stream_clients": stats.get("clients", 0) if answered else 0,
+        "clients_dropped_slow": stats.get("clients_dropped_slow", 0) if answered else 0,
+    }
