@@ -355,13 +355,20 @@ def build_speaker(cfg: Config, catalog: Any = None) -> Any:
 # ---------------------------------------------------------------------------- the App
 
 
-def session_header(cfg: Config) -> dict[str, Any]:
-    """What the first line of each session-log part says about this run."""
+def session_header(cfg: Config, navmap: Any = None) -> dict[str, Any]:
+    """What the first line of each session-log part says about this run.
+
+    ``map_sha256`` is the hash of the map's files as loaded (the same hash the ``map`` reload
+    lines carry), so ``uwbnav replay`` can tell when the map changed since the run.
+    """
+    from uwbnav.daemon.mapwatch import content_hash, map_files
+
     return {
         "version": __version__,
         "config": str(cfg.path),
         "config_sha256": cfg.raw_sha256,
         "map": str(cfg.map.path),
+        "map_sha256": content_hash(map_files(Path(cfg.map.path), navmap)),
         "lang": cfg.daemon.lang,
         "tick_hz": cfg.daemon.tick_hz,
         "backends": {s: cfg.sections[s]["backend"] for s in ("uwb", "imu", "buttons", "speech")},
@@ -376,6 +383,7 @@ def uses_sim(cfg: Config) -> bool:
 def build_app(cfg: Config, *, clock: AppClock | None = None, notifier: Any = None) -> App:
     """Everything ``uwbnav run`` needs, built and validated before anything starts."""
     from uwbnav.daemon.mapwatch import MapWatcher
+    from uwbnav.daemon.reload import Reloader
     from uwbnav.logs.recorder import SessionRecorder
     from uwbnav.planning import load_map
 
@@ -393,11 +401,8 @@ def build_app(cfg: Config, *, clock: AppClock | None = None, notifier: Any = Non
         if cfg.sim.speed != 1.0:
             app_clock = daemon_sources.session(cfg).clock
     specs = source_specs(cfg, app_clock)
-    watcher = (
-        MapWatcher(cfg.map.path, load_map, navmap=navmap, interval_s=cfg.map.watch_interval_s)
-        if cfg.map.watch
-        else None
-    )
+    # Built even without map.watch: SIGHUP re-reads the map through it.
+    watcher = MapWatcher(cfg.map.path, load_map, navmap=navmap, interval_s=cfg.map.watch_interval_s)
     hub = server = None
     if cfg.status_page.enabled:
         hub, server = _status_page(cfg, navmap, getattr(nav.planner, "inflated", None))
@@ -407,7 +412,7 @@ def build_app(cfg: Config, *, clock: AppClock | None = None, notifier: Any = Non
         max_total_bytes=int(cfg.log.max_total_mb * 1e6),
         fsync_interval_s=cfg.log.fsync_interval_s,
         started=dt.datetime.now(dt.UTC),
-        header=session_header(cfg),
+        header=session_header(cfg, navmap),
     )
     app = App(
         nav,
@@ -424,6 +429,8 @@ def build_app(cfg: Config, *, clock: AppClock | None = None, notifier: Any = Non
         hub=hub,
         status_server=server,
         stop_timeout_s=cfg.daemon.stop_timeout_s,
+        watch_map=cfg.map.watch,
+        reloader=Reloader(cfg),
     )
     return app
 
@@ -440,6 +447,7 @@ def _status_page(cfg: Config, navmap: Any, inflated: Any) -> tuple[Any, Any]:
         port=sp.port,
         token=sp.token or None,
         allow_remote=sp.allow_remote,
+        names={k: f"{cfg.path}: status_page.{k}" for k in ("host", "port", "token", "allow_remote")},
     )
     return hub, server
 
