@@ -110,8 +110,8 @@ _SETOFF_GRACE_S = 2.0
 #: the time a halt takes to be complete: after the stop was heard, the user's delay plus this
 _HALT_SETTLE_S = 0.6
 #: a turn has stopped when the heading moves slower than this over the window below
-_STOPPED_DPS = 12.0
-_STOP_WINDOW_S = 0.2
+_STOPPED_DPS = 15.0
+_STOP_WINDOW_S = 0.4
 #: a corner's turn is measured over this much route either side of it
 _BEND_SPAN_M = 1.0
 #: an obstacle this little short of the next corner (or the goal) is the one beyond it
@@ -489,6 +489,7 @@ class Guide:
         self._chime_heard: tuple[float, int, float] | None = None  # for learning the simple delay
         self._dir_heard_t = _NEG_INF  # when the last direction prompt is (was) heard
         self._chime_turn: tuple[float, float] | None = None  # (start t, start heading) of that turn
+        self._still_t: float | None = None
 
     def _to_orient(self) -> None:
         self._trip = TripState.ORIENT
@@ -641,7 +642,7 @@ class Guide:
             t,
             m.heading,
             m.rate_dps,
-            m.still_for(t),
+            self._still_for(t),
             lead_s=lead,
             margin_deg=p.chime_margin_deg,
             start_s=p.turn_start_s,
@@ -796,10 +797,13 @@ class Guide:
     ) -> None:
         m = self.motion
         assert m.heading is not None
-        if cmd in (SLIGHT_LEFT, SLIGHT_RIGHT):
-            s = self.voice.say(t, cmd, out)
-        else:
+        if cmd in (TURN_LEFT, TURN_RIGHT):
+            # a turn is said with where it ends, so a person can judge it in one go
             s = self.voice.say(t, f"{cmd}_clock", out, command=cmd, clock=clock_of(dev))
+        else:
+            # a nudge needs no number; a rotation is ended by the chime, and its prompt is kept
+            # short: someone turning on the spot who hears nothing soon walks on by themselves
+            s = self.voice.say(t, cmd, out)
         heard = self.voice.heard_at(s)
         self._dir_heard_t = heard
         sign = direction_of(cmd)
@@ -944,6 +948,15 @@ class Guide:
             if run >= v * (lead + self.reaction.delay_s + _HALT_TIME_S):
                 return run, g.distance_to(m.pos, g.last_index)
         return run, 0.0
+
+    def _still_for(self, t: float) -> float:
+        """How long the heading has not moved, judged over a short window (the smoothed rate lags)."""
+        if abs(self.motion.rate_over_dps(_STOP_WINDOW_S)) >= _STOPPED_DPS:
+            self._still_t = None
+            return 0.0
+        if self._still_t is None:
+            self._still_t = t
+        return t - self._still_t
 
     def _setting_off(self, t: float) -> bool:
         """Sent off and not yet measured walking, but they may well be moving already."""

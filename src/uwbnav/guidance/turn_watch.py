@@ -25,7 +25,7 @@ ONSET_DEG = 8.0
 #: ... or this far the other way, turning: it is going the wrong way
 WRONG_WAY_DEG = 15.0
 #: after turning, steady this long: the user has stopped turning
-SETTLE_S = 0.4
+SETTLE_S = 0.3
 
 
 @dataclass(slots=True)
