@@ -92,6 +92,8 @@ _NOMINAL_SPEED_MPS = 0.7
 _BRISK_MPS = 1.0
 #: what people turn for "slight": from a nudge to a third of a right angle
 _SLIGHT_READ_DEG = (5.0, 35.0)
+#: ... and what most people turn for it (after tries in a tight spot, the fan checked shrinks to this)
+_SLIGHT_TYPICAL_DEG = (10.0, 30.0)
 #: a walk off shorter than this is not worth a "go"
 _GO_MIN_M = 0.6
 #: the spread of headings a standing user sets off within, either side of the one measured:
@@ -534,8 +536,11 @@ class Guide:
         need = self._go_need_m(pos)
         walk = self._walk_off_m()
 
+        # after tries that found no way, the heading's own spread is trusted more (it is measured)
+        spread = _GO_SPREAD_DEG if self._orient_tries < 2 * _RELAX_EVERY else _GO_SPREAD_DEG / 2.0
+
         def clear(b: float) -> bool:
-            return self.probe.run_m(pos, b, need, walk, _GO_SPREAD_DEG) >= walk
+            return self.probe.run_m(pos, b, need, walk, spread) >= walk
 
         route_way = self._safe_bearing(pos, self._pursuit(pos, self._s))
         way = self.probe.bearing_with_run(
@@ -553,7 +558,8 @@ class Guide:
         self._orient_tries += 1
         # 2. a small turn, read as anything from a nudge to a third of a right angle, then off:
         #    only where every way it may end up is clear
-        if abs(dev) <= p.standing_slight_deg and self._fan_clear(pos, h, sign, need, walk, _SLIGHT_READ_DEG):
+        read = _SLIGHT_READ_DEG if self._orient_tries < 2 * _RELAX_EVERY else _SLIGHT_TYPICAL_DEG
+        if abs(dev) <= p.standing_slight_deg and self._fan_clear(pos, h, sign, need, walk, read):
             self._nudge(t, out, SLIGHT_RIGHT if sign > 0 else SLIGHT_LEFT)
             return
         # 3. a turn on the spot ended by the chime. It cannot be ended sooner than the person's
@@ -623,10 +629,10 @@ class Guide:
         """Every heading a prompt read as ``read_deg`` of turning may leave a standing user on is clear."""
         lo, hi = read_deg
         a = lo
-        while a <= hi + 1e-9:
-            if self.probe.run_m(pos, heading + sign * a, need, walk, _GO_SPREAD_DEG) < walk:
+        while a <= hi + 1e-9:  # the fan is the spread: each of its rays exactly
+            if self.probe.run_m(pos, heading + sign * a, need, walk) < walk:
                 return False
-            a += 2.0 * _GO_SPREAD_DEG  # the spread of each ray covers the gaps between them
+            a += 5.0
         return True
 
     # TURN: a turn is being carried out; the chime ends it
@@ -636,7 +642,7 @@ class Guide:
         # the chime is acted on a simple reaction after it is heard: this turn's own delay (its
         # start, measured) times the person's simple-to-choice share (learnt from earlier chimes)
         own = w.delay_s if w.delay_s is not None else self.reaction.delay_s
-        lead = self.voice.chime_length_s() + self.reaction.simple_share_now * own
+        lead = self.voice.chime_heard_in_s(t) + self.reaction.simple_share_now * own
         floor = 0.0 if w.walking else self.reaction.rotate_dps
         verdict = w.step(
             t,
@@ -694,11 +700,9 @@ class Guide:
                 self._to_orient()
                 self._quiet_until = max(self._quiet_until, t)
                 return
-            if not self._setting_off(t):
-                return
-            # setting off (the measured speed lags a second): a corner close ahead still gets its
-            # prompt in time, at their pace; corrections wait for the heading of the first steps
-            self._corner(t, out)
+            # setting off: corners and corrections wait for a measured pace and the heading of the
+            # first steps (a corner's prompt timed at a guessed pace lands wherever the guess was
+            # wrong); the look-ahead stop covers them meanwhile
             return
         self._go_heard_t = None
         if self._corner(t, out):

@@ -131,6 +131,10 @@ class Voice:
         """Airtime of the chime."""
         return self.timing.length_s(Say(0.0, "stop_turning", "", Priority.TURN, CHIME_TONE))
 
+    def chime_heard_in_s(self, t: float) -> float:
+        """Seconds from ``t`` until a chime pushed at ``t`` is heard (after what plays before it)."""
+        return self.timing.heard_at(Say(t, "stop_turning", "", Priority.TURN, CHIME_TONE)) - t
+
     def since(self, command: str, t: float) -> float:
         """Seconds since ``command`` was last said (``inf`` if never)."""
         s = self.said_t.get(command)

@@ -138,7 +138,11 @@ class SpeechChannel:
         """When a new utterance of ``priority`` would start: after what plays and what queues before it."""
         t = self._t
         p = self._playing
-        if p is not None and not (priority == Priority.SAFETY and p.item.priority > Priority.SAFETY):
+        cuts = p is not None and (
+            (priority == Priority.SAFETY and p.item.priority > Priority.SAFETY)
+            or (priority == Priority.TURN and p.item.priority == Priority.INFO and p.item.say is not None)
+        )
+        if p is not None and not cuts:
             t = p.t_end
         elif self._ready_t is not None and self._playing is None:
             t = max(t, self._ready_t)

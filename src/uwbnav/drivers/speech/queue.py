@@ -12,6 +12,8 @@ Rules (issue 4, HARDWARE.md §7):
   TURN instructions: they were computed before the situation that made us say "stop".
 * An ARRIVAL utterance drops the queued TURN instructions too (a "turn left" after "you have
   arrived" is wrong guidance), but waits for the one playing.
+* A TURN instruction **cuts a spoken notice** (INFO) that is playing: a direction cue that waits
+  for "Going to the window, 6 metres." is two seconds late, and the notice is said again after it.
 * The queue is bounded; when full the least urgent, oldest entry goes first.
 """
 
@@ -96,9 +98,13 @@ class UtteranceQueue:
         res.replaced = [u for u in self._items if stale(u)]
         self._items = [u for u in self._items if not stale(u)]
         self._add(item, res)
-        res.preempt = (
-            item.priority == Priority.SAFETY and current is not None and current.priority > Priority.SAFETY
+        res.preempt = current is not None and (
+            (item.priority == Priority.SAFETY and current.priority > Priority.SAFETY)
+            or (item.priority == Priority.TURN and current.priority == Priority.INFO and current.say is not None)
         )
+        if res.preempt and current is not None and item.priority == Priority.TURN:
+            # the notice is said again after the cue (once: it goes back with its own place)
+            self._items.append(current)
         return res
 
     def push_tone(self, name: str, current: Utterance | None = None) -> PushResult:
