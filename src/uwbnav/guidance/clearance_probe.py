@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from uwbnav.frames import heading_vector, wrap360
+from uwbnav.frames import heading_vector, wrap180, wrap360
 
 #: look-ahead sampling along a ray: half a map cell
 RAY_STEP_M = 0.05
@@ -105,3 +105,40 @@ class ClearanceProbe:
             if self.clearance(a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])) < need_m:
                 return False
         return True
+
+    def centred_way(
+        self,
+        p: Point,
+        desired_deg: float,
+        need_m: float,
+        length_m: float,
+        *,
+        spread_deg: float,
+        max_off_deg: float,
+        margin_deg: float,
+    ) -> float | None:
+        """A clear bearing near ``desired_deg`` with room either side of it for a turn's error.
+
+        Finds the clear bearing nearest ``desired_deg`` (as :meth:`bearing_with_run`), then the
+        whole clear sector around it, and moves the bearing inward so it keeps ``margin_deg`` from
+        the sector's edges where the sector allows (its middle where it is narrower): a turn that
+        ends ±15° off its target then still faces a clear walk. ``None`` when nothing is clear.
+        """
+        first = self.bearing_with_run(
+            p, desired_deg, need_m, length_m, spread_deg=spread_deg, max_off_deg=max_off_deg
+        )
+        if first is None or self.clearance is None:
+            return first
+
+        def ok(b: float) -> bool:
+            return self.run_m(p, b, need_m, length_m, spread_deg) >= length_m
+
+        lo = hi = 0.0
+        while lo > -180.0 and ok(first + lo - SEARCH_STEP_DEG):
+            lo -= SEARCH_STEP_DEG
+        while hi < 180.0 and ok(first + hi + SEARCH_STEP_DEG):
+            hi += SEARCH_STEP_DEG
+        off = wrap180(desired_deg - first)
+        m = min(margin_deg, (hi - lo) / 2.0)
+        want = min(max(off, lo + m), hi - m)
+        return wrap360(first + want)

@@ -94,6 +94,9 @@ _BRISK_MPS = 1.0
 _SLIGHT_READ_DEG = (5.0, 35.0)
 #: ... and what most people turn for it (after tries in a tight spot, the fan checked shrinks to this)
 _SLIGHT_TYPICAL_DEG = (10.0, 30.0)
+#: how far off its target a turn on the spot ended by the chime may land (a reaction's spread at
+#: the turning rate): the way aimed at keeps this much clear either side where there is room
+_TURN_ERROR_DEG = 15.0
 #: a walk off shorter than this is not worth a "go"
 _GO_MIN_M = 0.6
 #: the spread of headings a standing user sets off within, either side of the one measured:
@@ -261,7 +264,7 @@ class Guide:
             self._arrive_run = 0
             self._check_health(t, out)
             return out
-        self.motion.on_fix(t, fix.x_m, fix.y_m)
+        self.motion.on_fix(t, fix.x_m, fix.y_m, fix.error_m)
         if self.motion.walking:  # standing fix noise must not teach a pace
             self.reaction.on_speed(t, self.motion.speed_mps)
         if not (self._trip.navigating or self._trip == TripState.LOST):
@@ -536,15 +539,21 @@ class Guide:
         need = self._go_need_m(pos)
         walk = self._walk_off_m()
 
-        # after tries that found no way, the heading's own spread is trusted more (it is measured)
-        spread = _GO_SPREAD_DEG if self._orient_tries < 2 * _RELAX_EVERY else _GO_SPREAD_DEG / 2.0
+        # after a try that found no way, the heading's own spread is trusted (it is measured)
+        spread = _GO_SPREAD_DEG if self._orient_tries < 1 else 0.0
 
         def clear(b: float) -> bool:
             return self.probe.run_m(pos, b, need, walk, spread) >= walk
 
         route_way = self._safe_bearing(pos, self._pursuit(pos, self._s))
-        way = self.probe.bearing_with_run(
-            pos, route_way, need, walk, spread_deg=_GO_SPREAD_DEG, max_off_deg=_SEARCH_DEG
+        way = self.probe.centred_way(
+            pos,
+            route_way,
+            need,
+            walk,
+            spread_deg=spread,
+            max_off_deg=_SEARCH_DEG,
+            margin_deg=_TURN_ERROR_DEG,
         )
         if way is None:
             way = route_way
@@ -558,7 +567,7 @@ class Guide:
         self._orient_tries += 1
         # 2. a small turn, read as anything from a nudge to a third of a right angle, then off:
         #    only where every way it may end up is clear
-        read = _SLIGHT_READ_DEG if self._orient_tries < 2 * _RELAX_EVERY else _SLIGHT_TYPICAL_DEG
+        read = _SLIGHT_READ_DEG if self._orient_tries < 2 else _SLIGHT_TYPICAL_DEG
         if abs(dev) <= p.standing_slight_deg and self._fan_clear(pos, h, sign, need, walk, read):
             self._nudge(t, out, SLIGHT_RIGHT if sign > 0 else SLIGHT_LEFT)
             return
@@ -570,10 +579,13 @@ class Guide:
             tdev = deviation_deg(target, h)
             self._turn_prompt(t, out, ROTATE_RIGHT if tdev > 0 else ROTATE_LEFT, target, tdev, walking=False)
             return
-        # the way is nearer than a chime can stop a turn, and no other clear way is: round the
-        # long way (they stop where their own turn ends, or at the chime, and are looked at again)
-        cmd = ROTATE_LEFT if dev > 0 else ROTATE_RIGHT
-        self._turn_prompt(t, out, cmd, way, dev, walking=False)
+        # the way is nearer than a chime can stop a turn, and no other clear way is: first a turn
+        # away from it, far enough that the turn back to it is one the chime can end on the way
+        # (turning straight for it would land as far past it, and back, and past again)
+        away = least - abs(dev) + _TURN_ERROR_DEG
+        target = wrap360(h - sign * away)
+        cmd = ROTATE_LEFT if sign > 0 else ROTATE_RIGHT
+        self._turn_prompt(t, out, cmd, target, deviation_deg(target, h), walking=False)
 
     def _least_rotation_deg(self) -> float:
         """The smallest turn on the spot a chime can end: the turning rate over a simple reaction."""

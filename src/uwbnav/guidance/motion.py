@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from collections import deque
 
-from uwbnav.frames import wrap180, wrap360
+from uwbnav.frames import bearing_deg, wrap180, wrap360
 from uwbnav.guidance.stand_point import StandPoint
 
 #: heading samples further apart than this do not give a turn rate
@@ -33,6 +33,10 @@ STAND_MIN_FIXES = 3
 #: scatters ~0.1 m, a slow walker covers 0.35 m)
 MOVED_M = 0.25
 MOVE_BASELINE_S = 1.2
+#: ... and more than this many times the fixes' error estimate
+SCATTER_SIGMAS = 2.5
+#: walking moves the body within this of the way the head faces (people glance aside)
+AHEAD_DEG = 70.0
 
 
 class Motion:
@@ -46,14 +50,16 @@ class Motion:
         self.heading_t: float | None = None
         self.rate_dps = 0.0
         self.valid_run = 0
+        self.error_m = 0.0
         self.still_since: float | None = None  # heading steady since
         self._hist: deque[tuple[float, float, float]] = deque()
         self._headings: deque[tuple[float, float]] = deque()  # (t, unwrapped bearing) of the last second
         self._stand = StandPoint()
 
-    def on_fix(self, t: float, x: float, y: float) -> None:
-        """A valid fix."""
+    def on_fix(self, t: float, x: float, y: float, error_m: float = 0.0) -> None:
+        """A valid fix (``error_m``: its 1σ error estimate)."""
         self.fix_t = t
+        self.error_m = error_m if math.isfinite(error_m) else 0.0
         self.pos, self.pos_t = (x, y), t
         self._hist.append((t, x, y))
         while self._hist and t - self._hist[0][0] > MOVE_BASELINE_S:
@@ -119,11 +125,21 @@ class Motion:
 
     @property
     def walking(self) -> bool:
-        """The feet move: fast enough now, and got somewhere over the last second or so."""
+        """The feet move: fast enough now, and got somewhere over the last second or so.
+
+        Somewhere beyond what the fixes scatter by (a multiple of their error estimate; in a
+        building with walls between tag and anchors that is tens of centimetres), and roughly
+        the way the head faces: scatter goes any way, walking goes ahead.
+        """
         if self.speed_mps < WALKING_MPS or len(self._hist) < 2:
             return False
         (_, x0, y0), (_, x1, y1) = self._hist[0], self._hist[-1]
-        return math.hypot(x1 - x0, y1 - y0) >= MOVED_M
+        moved = math.hypot(x1 - x0, y1 - y0)
+        if moved < max(MOVED_M, SCATTER_SIGMAS * self.error_m):
+            return False
+        if self.heading is None:
+            return True
+        return abs(wrap180(bearing_deg(x1 - x0, y1 - y0) - self.heading)) <= AHEAD_DEG
 
     def turning(self) -> bool:
         """The heading moves."""
