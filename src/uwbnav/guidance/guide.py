@@ -387,6 +387,9 @@ class Guide:
                 self._lost_said_t = t
                 self._arrive_run = 0
                 self._reset_steering()
+                if self.motion.maybe_walking or self.motion.walking:
+                    # walking: the alert first, which stops them a second sooner than the words
+                    self.voice.say(t, "stop", out, tone=STOP_TONE)
                 self.voice.say(t, f"{reason}_lost", out)
             return
         if reason is None:
@@ -512,8 +515,9 @@ class Guide:
         g = self._geom
         if self._k == g.last_index and g.distance_to(m.pos, self._k) <= p.arrival_radius_m * _QUIET_SHARE:
             return  # the bearing to a point this close is noise: arrival confirms instead
-        walking_turn = self._trip == TripState.TURN and self._watch is not None and self._watch.walking
-        if (self._trip == TripState.WALK or walking_turn) and self._danger_ahead(t):
+        # safety in every state: whatever the trip believes, feet that may be moving toward
+        # something get "Stop." (a "stop" already said is being carried out)
+        if self._trip != TripState.HALT and self._danger_ahead(t):
             self._halt(t, out)
             return
         {
@@ -744,6 +748,10 @@ class Guide:
         cmd = classify(dev, None, p)
         if cmd == GO_STRAIGHT:
             cmd = SLIGHT_RIGHT if dev > 0 else SLIGHT_LEFT
+        if urgent and cmd not in (SLIGHT_LEFT, SLIGHT_RIGHT):
+            # heading for something with a big turn to make: a walking turn would come too late
+            self._halt(t, out)
+            return
         if cmd in (SLIGHT_LEFT, SLIGHT_RIGHT):
             if self.voice.since(cmd, t) < p.effect_s + self.reaction.delay_s and not urgent:
                 return
@@ -1005,12 +1013,8 @@ class Guide:
         counts: the time "Stop." needs, without the margin.
         """
         m = self.motion
-        if (
-            not self.probe.known
-            or not (m.walking or self._setting_off(t))
-            or m.pos is None
-            or m.heading is None
-        ):
+        moving = m.walking or self._setting_off(t) or m.maybe_walking
+        if not self.probe.known or not moving or m.pos is None or m.heading is None:
             return False
         run, explained = self._run_ahead()
         if explained > 0 and run >= explained - _EXPECTED_SLACK_M:
@@ -1033,7 +1037,7 @@ class Guide:
 
         Relaxed a step after repeated tries without a way (standing for ever is no guidance).
         """
-        relax = (1.0, 0.75, 0.5)[min(self._orient_tries // _RELAX_EVERY, 2)]
+        relax = (1.0, 0.85, 0.7)[min(self._orient_tries // _RELAX_EVERY, 2)]
         v = self._pace_mps()
         full = v * (
             self.voice.length_s("stop", tone=STOP_TONE)

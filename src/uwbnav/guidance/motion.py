@@ -124,6 +124,17 @@ class Motion:
         return min(2.5, math.hypot(x1 - x0, y1 - y0) / (t1 - t0))
 
     @property
+    def maybe_walking(self) -> bool:
+        """The fixes could be a walk (fast enough, got a little way, roughly ahead): for safety,
+        which must not wait for a walk to rise above the scatter of bad fixes."""
+        if self.speed_mps < WALKING_MPS or len(self._hist) < 2:
+            return False
+        (_, x0, y0), (_, x1, y1) = self._hist[0], self._hist[-1]
+        if math.hypot(x1 - x0, y1 - y0) < MOVED_M:
+            return False
+        return self.heading is None or abs(wrap180(bearing_deg(x1 - x0, y1 - y0) - self.heading)) <= AHEAD_DEG
+
+    @property
     def walking(self) -> bool:
         """The feet move: fast enough now, and got somewhere over the last second or so.
 
