@@ -310,3 +310,44 @@ async def _no_lingering_tasks():
     for t in left:
         t.cancel()
     assert not left, f"tasks left running: {[t.get_name() for t in left]}"
+
+
+class _AskingSource(ListSource):
+    """A UWB source with the bridge option: remembers every anchor list it was handed."""
+
+    def __init__(self, records):
+        super().__init__(records, period_s=0.05)
+        self.asked = []
+
+    def request_anchors(self, anchor_ids):
+        self.asked.append(tuple(anchor_ids))
+        return True
+
+
+class _Positioner:
+    def __init__(self):
+        self.calls = 0
+
+    def preferred_anchors(self):
+        self.calls += 1
+        return ("A1", "A2", "A3", "A4")
+
+
+@pytest.mark.parametrize("enabled", [True, False])
+async def test_the_positioners_anchor_choice_goes_to_the_uwb_source(tmp_path, enabled):
+    """uwb.anchor_select = "map": the tick loop hands preferred_anchors() to the source, ≤ 4×/s."""
+    src = _AskingSource([Range(0.0, f"A{i % 4}", 2.0) for i in range(200)])
+    nav = FakeNavigator()
+    nav.positioner = _Positioner()
+    spec = SourceSpec("uwb", lambda: src, stale_after_s=None)
+    app, nav, _, _ = _app(tmp_path, [spec], nav=nav, request_anchors=enabled)
+    task = asyncio.create_task(app.run())
+    await _until(lambda: sum(1 for c in nav.calls if c[0] == "tick") >= 40)  # ≥ 0.8 s at 50 Hz
+    app.request_stop("test")
+    assert await task == 0
+    if enabled:
+        assert src.asked and set(src.asked) == {("A1", "A2", "A3", "A4")}
+        ticks = sum(1 for c in nav.calls if c[0] == "tick")
+        assert len(src.asked) <= ticks // 10 + 1  # every 0.25 s, not every 20 ms tick
+    else:
+        assert src.asked == [] and nav.positioner.calls == 0

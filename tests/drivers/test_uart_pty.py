@@ -2,6 +2,7 @@
 
 import asyncio
 import contextlib
+import fcntl
 import logging
 import os
 import tty
@@ -238,3 +239,47 @@ async def test_missing_port_is_lost_with_backoff_not_a_crash(tmp_path):
 def test_unknown_format_is_config_error():
     with pytest.raises(ConfigError, match="dwm1001-tlv"):
         UartRangeSource("loop://", fmt="nmea")
+
+
+async def test_anchor_requests_reach_the_bridge_through_a_pty(pty_pair):
+    """uwb.anchor_select = "map": the documented ``anchors <short>,…`` line goes out on the port."""
+    master, path = pty_pair
+    now = [0.0]
+    src = UartRangeSource(path, fmt="arduino", anchor_map={"1786": "A1", "0x22e": "A2"}, clock=lambda: now[0])
+    got = bytearray()
+    # Read what the driver writes without blocking the loop.
+    fcntl.fcntl(master, fcntl.F_SETFL, fcntl.fcntl(master, fcntl.F_GETFL) | os.O_NONBLOCK)
+
+    async def read_lines(n):
+        deadline = asyncio.get_running_loop().time() + 3.0
+        while got.count(b"\n") < n and asyncio.get_running_loop().time() < deadline:
+            await asyncio.sleep(0.02)
+            with contextlib.suppress(BlockingIOError):
+                got.extend(os.read(master, 1024))
+
+    async def feed():
+        await asyncio.sleep(0.2)
+        os.write(master, b"from: 1786\t Range: 2.53 m\t RX power: -78.46 dBm\r\n")
+        assert src.request_anchors(["A2", "A1", "A9"])  # A9 has no wire id: left out
+        assert not src.request_anchors(["A2", "A1"])  # the same list again: nothing sent
+        await read_lines(1)
+        now[0] = 0.1
+        assert not src.request_anchors(["A1"])  # changed, but within 0.25 s of the last line
+        now[0] = 0.5
+        assert src.request_anchors(["A1"])
+        await read_lines(2)
+        os.write(master, b"from: 22E\t Range: 3.10 m\t RX power: -81.00 dBm\r\n")
+
+    task = asyncio.create_task(feed())
+    recs = await _collect(src, 2)
+    await task
+    assert [r.anchor for r in recs] == ["A1", "A2"]
+    assert bytes(got) == b"anchors 22E,1786\nanchors 1786\n"
+    assert src.health.counters["anchor_requests"] == 2
+
+
+async def test_dwm1001_source_sends_no_anchor_request(pty_pair):
+    """PANS picks its anchors itself: nothing is written, the call says so."""
+    _, path = pty_pair
+    src = UartRangeSource(path, fmt="dwm1001-shell")
+    assert not src.request_anchors(["A1", "A2"])

@@ -40,6 +40,9 @@ from uwbnav.records import Record, Say, Status
 
 log = logging.getLogger(__name__)
 
+#: How often the positioner's anchor choice goes to the UWB source (the driver sends a line
+#: only when it changed, at most every 0.25 s itself).
+ANCHOR_REQUEST_S = 0.25
 #: A source's close() gets this long before it is abandoned (a driver stuck in a read).
 CLOSE_TIMEOUT_S = 0.5
 #: Once the stop budget is spent, each remaining shutdown step still gets this long.
@@ -107,6 +110,7 @@ class App:
         status_server: Any = None,
         stop_timeout_s: float = 1.5,
         supervisor: Supervisor | None = None,
+        request_anchors: bool = False,
     ) -> None:
         self.nav = navigator
         self.specs = list(sources)
@@ -133,6 +137,9 @@ class App:
         self._stop_reason = ""
         self._last_watchdog = -1e9
         self._bg: set[asyncio.Task[Any]] = set()
+        #: uwb.anchor_select = "map": hand the positioner's anchor choice to the UWB source.
+        self.request_anchors = request_anchors
+        self._next_anchor_request = -1e9
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -351,7 +358,31 @@ class App:
             self.recorder.write_line({"t": t, "type": "tick"})
             self._emit(self._call(self.nav.tick, t))
             self._check_silence(self.clock())
+            self._send_anchor_choice()
             self._ping_watchdog()
+
+    def _send_anchor_choice(self) -> None:
+        """Every ``ANCHOR_REQUEST_S``: ``Positioner.preferred_anchors()`` to the UWB source.
+
+        Only with ``request_anchors`` (``uwb.anchor_select = "map"``) and a source that has
+        ``request_anchors`` (the UART bridge; it decides whether its firmware takes the line).
+        Never raises: a failure is logged and guidance goes on with the firmware's own choice.
+        """
+        if not self.request_anchors:
+            return
+        now = self.clock()
+        if now < self._next_anchor_request:
+            return
+        self._next_anchor_request = now + ANCHOR_REQUEST_S
+        st = self._sources.get("uwb")
+        send = getattr(st.source, "request_anchors", None) if st is not None else None
+        pos = getattr(self.nav, "positioner", None)
+        if send is None or pos is None:
+            return
+        try:
+            send(pos.preferred_anchors())
+        except Exception as e:
+            log.warning("anchor request failed: %s", e or type(e).__name__)
 
     def _ping_watchdog(self, force: bool = False) -> None:
         interval = self.notifier.watchdog_interval_s

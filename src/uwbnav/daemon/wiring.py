@@ -424,6 +424,7 @@ def build_app(cfg: Config, *, clock: AppClock | None = None, notifier: Any = Non
         hub=hub,
         status_server=server,
         stop_timeout_s=cfg.daemon.stop_timeout_s,
+        request_anchors=getattr(cfg.uwb, "anchor_select", "bridge") == "map",
     )
     return app
 

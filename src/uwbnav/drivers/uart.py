@@ -16,9 +16,10 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import math
 import threading
 import time
-from collections.abc import AsyncIterator, Mapping
+from collections.abc import AsyncIterator, Mapping, Sequence
 from typing import Any
 
 from uwbnav.drivers.base import Clock, RecordSource
@@ -50,6 +51,15 @@ _MAX_TLV = 512
 #: ``uwb.format`` or baud rate, a DWM1001 left in shell mode, anchors out of reach).
 _SILENT_POLLS = 10
 _SILENT_LINES = 50
+#: The host's anchor list (``uwb.anchor_select = "map"``) goes to the bridge at most this
+#: often, and only when it changed (docs/positioning.md, "What the product assumes about the
+#: bridge firmware").
+ANCHOR_REQUEST_MIN_S = 0.25
+
+
+def anchors_line(wire_ids: Sequence[str]) -> bytes:
+    """The bridge command ``anchors <short>,<short>,…\n`` (normalised hex short addresses)."""
+    return ("anchors " + ",".join(wire_ids) + "\n").encode("ascii")
 
 
 class UartRangeSource(RecordSource):
@@ -85,6 +95,50 @@ class UartRangeSource(RecordSource):
         self._thread: threading.Thread | None = None
         self._queue: asyncio.Queue[Range | BaseException | None] | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
+        # Anchor requests: written by the reader thread, which owns the port.
+        self._req_lock = threading.Lock()
+        self._req_pending: bytes | None = None
+        self._req_last: bytes | None = None
+        self._req_last_t = -math.inf
+        self._wire_of = {v: k for k, v in self.anchor_map.items()} if self.anchor_map is not None else None
+
+    # ---- anchor choice (the bridge option) -----------------------------------------------------
+    def request_anchors(self, anchor_ids: Sequence[str]) -> bool:
+        """Ask the bridge to range with these anchors (best first); True when a line was queued.
+
+        Only the ``arduino`` format has the option (our bridge sketch reads ``anchors
+        <short>,…\n`` on its serial input; stock firmware ignores it); DWM1001 PANS picks its
+        anchors itself, so nothing is sent. Anchor ids are mapped back to wire short addresses
+        through ``anchor_map`` (ids without one are left out; without a map the id is the wire
+        id). A line goes out only when it differs from the last one, and at most every
+        :data:`ANCHOR_REQUEST_MIN_S`; after a reopen (the bridge reset) the last one is sent again.
+        """
+        if self.fmt != "arduino":
+            return False
+        wires: list[str] = []
+        for a in anchor_ids:
+            w = self._wire_of.get(str(a)) if self._wire_of is not None else normalise_wire_id(str(a))
+            if w and w not in wires:
+                wires.append(w)
+        if not wires:
+            return False
+        line = anchors_line(wires)
+        now = self.clock()
+        with self._req_lock:
+            if line == self._req_last or now - self._req_last_t < ANCHOR_REQUEST_MIN_S:
+                return False
+            self._req_pending = line
+            self._req_last = line
+            self._req_last_t = now
+        self.health.count("anchor_requests")
+        return True
+
+    def _send_request(self, ser: Any) -> None:
+        """Write a queued anchor request (reader thread)."""
+        with self._req_lock:
+            line, self._req_pending = self._req_pending, None
+        if line is not None:
+            ser.write(line)
 
     # ---- asyncio side ------------------------------------------------------------------------
     async def records(self) -> AsyncIterator[Range]:  # type: ignore[override]
@@ -193,7 +247,12 @@ class UartRangeSource(RecordSource):
     def _read_lines(self, ser: Any) -> None:
         buf = bytearray()
         first = True  # the first line after opening is usually cut
+        with self._req_lock:
+            # Opening the port resets an Arduino: its list is gone, so the last one goes again.
+            if self._req_pending is None and self._req_last is not None:
+                self._req_pending = self._req_last
         while not self._stop.is_set():
+            self._send_request(ser)
             chunk = ser.read(ser.in_waiting or 1)
             if not chunk:
                 continue

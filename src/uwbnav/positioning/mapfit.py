@@ -63,6 +63,9 @@ class FreeSpace:
     _link_cache: dict[tuple[int, int, str], tuple[float, int]] = field(
         init=False, repr=False, default_factory=dict
     )
+    _wall_grids: dict[tuple[str, float, float], np.ndarray] = field(
+        init=False, repr=False, default_factory=dict
+    )
 
     def __post_init__(self) -> None:
         self.blocked = np.asarray(self.blocked, dtype=bool)
@@ -86,6 +89,7 @@ class FreeSpace:
         _, idx = ndimage.distance_transform_edt(~allowed, return_indices=True)
         self._near = idx.astype(np.int32)
         self._link_cache = {}
+        self._wall_grids = {}
 
     @classmethod
     def from_grid(
@@ -250,6 +254,102 @@ class FreeSpace:
             out = (int(hit.sum()) * keep / n, runs)
         self._link_cache[key] = out
         return out
+
+    # ---- vectorised look-ups for the particle filter -------------------------------------------
+    def allowed_many(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """:meth:`allowed` for arrays of points (bool array)."""
+        res = self.resolution_m
+        rows = np.floor((ys - self.origin_xy[1]) / res).astype(np.int64)
+        cols = np.floor((xs - self.origin_xy[0]) / res).astype(np.int64)
+        nr, nc = self.shape
+        inside = (rows >= 0) & (rows < nr) & (cols >= 0) & (cols < nc)
+        out = np.zeros(xs.shape, dtype=bool)
+        out[inside] = self._allowed[rows[inside], cols[inside]]
+        return out
+
+    def wall_m_many(
+        self, xs: np.ndarray, ys: np.ndarray, anchor_id: str, anchor_xy: tuple[float, float]
+    ) -> np.ndarray:
+        """:meth:`wall_m` for arrays of points, from a per-anchor grid of :data:`WALL_GRID_M` cells.
+
+        The grid is built on first use of an anchor (vectorised ray marching from every coarse
+        cell centre, the same exclusions as :meth:`link`; ~0.1 s for a 40 m floor) and kept, so
+        a particle filter pays one gather per range.
+        """
+        key = (anchor_id, float(anchor_xy[0]), float(anchor_xy[1]))
+        grid = self._wall_grids.get(key)
+        if grid is None:
+            grid = self._wall_grid(anchor_xy)
+            self._wall_grids[key] = grid
+        rows = np.floor((ys - self.origin_xy[1]) / WALL_GRID_M).astype(np.int64)
+        cols = np.floor((xs - self.origin_xy[0]) / WALL_GRID_M).astype(np.int64)
+        np.clip(rows, 0, grid.shape[0] - 1, out=rows)
+        np.clip(cols, 0, grid.shape[1] - 1, out=cols)
+        return grid[rows, cols]
+
+    def _wall_grid(self, anchor_xy: tuple[float, float]) -> np.ndarray:
+        """Wall metres from every coarse cell centre to the anchor (float32 grid).
+
+        Built outwards from the anchor in rings: a cell's value is the value of the cell
+        :data:`_GRID_BACK_M` nearer the anchor on its own line plus the wall sampled on that
+        short piece. The nearer cell always lies in an earlier ring, so each ring is one array
+        operation and the whole grid costs a few samples per cell (tens of ms for a 40 m floor)
+        instead of a full line per cell.
+        """
+        res = self.resolution_m
+        ox, oy = self.origin_xy
+        nr, nc = self.shape
+        w, h = nc * res, nr * res
+        g = WALL_GRID_M
+        gr, gc = max(1, math.ceil(h / g)), max(1, math.ceil(w / g))
+        cy = oy + (np.arange(gr) + 0.5) * g
+        cx = ox + (np.arange(gc) + 0.5) * g
+        px, py = np.meshgrid(cx, cy)
+        px, py = px.ravel(), py.ravel()
+        ax, ay = anchor_xy
+        d = np.hypot(ax - px, ay - py)
+        assert self.walls is not None
+        walls = self.walls
+        x1, y1 = ox + w, oy + h
+        out = np.zeros(px.shape, dtype=np.float32)
+        ring = np.floor(d / _GRID_RING_M).astype(np.int64)
+        order = np.argsort(ring, kind="stable")
+        bounds = np.searchsorted(ring[order], np.arange(int(ring.max()) + 2))
+        m = _GRID_SAMPLES
+        frac = (np.arange(m) + 0.5) / m
+        for k in range(len(bounds) - 1):
+            idx = order[bounds[k] : bounds[k + 1]]
+            if idx.size == 0:
+                continue
+            x, y, dd = px[idx], py[idx], d[idx]
+            back = np.minimum(_GRID_BACK_M, dd)
+            u = np.where(dd > 0, back / np.maximum(dd, 1e-9), 0.0)
+            qx, qy = x + u * (ax - x), y + u * (ay - y)  # the point nearer the anchor
+            base = np.zeros(idx.size, dtype=np.float32)
+            far = dd > _GRID_BACK_M
+            if far.any():
+                qr = np.clip(((qy[far] - oy) / g).astype(np.int64), 0, gr - 1)
+                qc = np.clip(((qx[far] - ox) / g).astype(np.int64), 0, gc - 1)
+                base[far] = out[qr * gc + qc]
+            sx = x[:, None] + frac[None, :] * (qx - x)[:, None]
+            sy = y[:, None] + frac[None, :] * (qy - y)[:, None]
+            ok = (sx > ox + SHELL_M) & (sx < x1 - SHELL_M) & (sy > oy + SHELL_M) & (sy < y1 - SHELL_M)
+            ok &= np.hypot(ax - sx, ay - sy) > ANCHOR_CLEARANCE_M
+            rows = np.clip(((sy - oy) / res).astype(np.int64), 0, nr - 1)
+            cols = np.clip(((sx - ox) / res).astype(np.int64), 0, nc - 1)
+            hit = (ok & walls[rows, cols]).sum(axis=1)
+            out[idx] = base + hit * (back / m)
+        return out.reshape(gr, gc)
+
+
+#: Cell size of the per-anchor wall grids of :meth:`FreeSpace.wall_m_many`.
+WALL_GRID_M = 0.2
+#: Ring width and step back towards the anchor of the grid construction: the step back must
+#: exceed a ring plus half a cell diagonal so that the nearer cell lies in an earlier ring.
+_GRID_RING_M = 0.25
+_GRID_BACK_M = 0.4
+#: Wall samples per step back (every 5 cm of a 0.4 m piece: a 0.2 m wall is never missed).
+_GRID_SAMPLES = 8
 
 
 def free_space_for_map(navmap: object) -> FreeSpace:

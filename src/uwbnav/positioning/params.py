@@ -172,6 +172,30 @@ class PositioningParams:
         "a filter estimate that had to be moved further than this (or 2× its error estimate) out of a "
         "wall or off-map space is not valid until the ranges agree with the map again.",
     )
+    particles: int = tunable(
+        300,
+        "",
+        0,
+        5000,
+        "particle filter over the map's free space (filter method, with a map): particles per cloud; 0 = "
+        "off (the EKF's mean is only projected out of walls). 300 keep a range update near 0.3 ms here.",
+    )
+    wall_noise_m: float = tunable(
+        0.1,
+        "m",
+        0.0,
+        2.0,
+        "particle filter: Gaussian noise (1σ) a link through 0.5 m of wall or more adds to range_sigma_m, "
+        "besides its exponential delay (mean wall_bias_m_per_m per metre of wall, up to wall_bias_max_m).",
+    )
+    outlier_share: float = tunable(
+        0.03,
+        "",
+        0.001,
+        0.5,
+        "particle filter: share of ranges that are reflections (+0.5..3 m) or otherwise unrelated to the "
+        "position; a uniform component of the likelihood, so that one cannot empty the cloud.",
+    )
     select_count: int = tunable(
         4,
         "",

@@ -35,6 +35,7 @@ from uwbnav.positioning.ekf import RangeEKF
 from uwbnav.positioning.eq7 import needs_planar, solve_eq7
 from uwbnav.positioning.mapfit import FreeSpace
 from uwbnav.positioning.params import PositioningParams
+from uwbnav.positioning.particles import MapParticleFilter
 from uwbnav.positioning.quality import geometric_error_m, sigma_factor, weighted_error_m
 from uwbnav.positioning.robust import solve_robust
 from uwbnav.positioning.solution import Solution
@@ -53,6 +54,11 @@ _OFFSET_EMA = 0.1
 
 #: Wall length on a link at which ``wall_sigma_m`` applies in full (two walls, or one grazed).
 _FULL_WALL_M = 0.5
+#: Seed of the particle filter's generator: a replay of the same ranges gives the same fixes.
+_PF_SEED = 13
+#: Smallest 1σ spread of a new particle cloud around the robust fix that starts a track (m).
+_PF_INIT_SIGMA_M = 0.3
+
 #: A wall link's spread below its expected bias, as a share of ``wall_sigma_m`` (above: 2 − it).
 _SHORT_SHARE = 0.6
 
@@ -138,6 +144,10 @@ class Positioner:
         self._benched_until: dict[str, float] = {}  # anchor -> not asked for until then
         # The common offset is a property of the radios, not of the track: it survives restarts.
         self._offset_carry: tuple[float, float, float] | None = None  # (t, offset, sigma)
+        self._pf: MapParticleFilter | None = None
+        self._pf_xy: tuple[float, float] = (0.0, 0.0)  # the cloud's mean, kept out of walls
+        self._pf_sigma = 0.0  # its 1σ horizontal spread
+        self._pf_rng = np.random.default_rng(_PF_SEED)
         self.last_ranges = {}
 
     def update(self, rng: Range) -> Fix | None:
@@ -159,6 +169,11 @@ class Positioner:
         """Use another floor plan (the map was reloaded); the track itself is kept."""
         self.free_space = free_space
         self._prev_xy = None
+        if self._ekf is not None and self._uses_particles():
+            # The cloud lived in the old plan's free space: start a new one around the estimate.
+            self._pf_start(self._ekf)
+        elif not self._uses_particles():
+            self._pf = None
 
     def position_good(self, t: float) -> bool:
         """True while guidance can rely on the position: the latest fix is valid and recent.
@@ -251,6 +266,8 @@ class Positioner:
                 del self._asked_since[a]
 
     def _estimate_xy(self) -> tuple[float, float] | None:
+        if self._ekf is not None and self._pf is not None:
+            return self._pf_xy
         if self._ekf is not None:
             pos = self._ekf.position
             return (float(pos[0]), float(pos[1]))
@@ -429,6 +446,7 @@ class Positioner:
                 return None
             return self._filter_fix(t, "filter started from a robust fix")
         ekf.predict_to(t)
+        range_m_raw = range_m
         range_m, var, var_long = self._link_model(anchor, ekf.position, range_m, factor)
         y, s = ekf.innovation(self._xyz[anchor], range_m, var)
         if y > 0.0 and var_long > var:
@@ -457,7 +475,66 @@ class Positioner:
             self._last_applied_t = t
             self._innov.append(y)
         self._apply_map(ekf)
+        if self._pf is not None:
+            self._pf_step(anchor, t, range_m_raw, factor, ekf)
         return self._filter_fix(t, "")
+
+    def _uses_particles(self) -> bool:
+        return self.free_space is not None and self.method == "filter" and self.params.particles > 0
+
+    def _pf_start(self, ekf: RangeEKF) -> None:
+        """A new particle cloud around the EKF's estimate (a track (re)start or a new map)."""
+        assert self.free_space is not None and ekf.t is not None
+        pf = MapParticleFilter(
+            self.free_space,
+            n=self.params.particles,
+            accel_sigma_mps2=self.params.accel_sigma_mps2,
+            rng=self._pf_rng,
+        )
+        pos = ekf.position
+        sigma = max(ekf.horizontal_sigma_m / math.sqrt(2.0), _PF_INIT_SIGMA_M)
+        self._pf = pf if pf.init(ekf.t, (float(pos[0]), float(pos[1])), sigma) else None
+        if self._pf is not None:
+            self._pf_sync(ekf)
+
+    def _pf_step(self, anchor: str, t: float, range_m: float, factor: float, ekf: RangeEKF) -> None:
+        """Move and weigh the cloud by one range (the EKF's common offset removed), then sync."""
+        p = self.params
+        pf = self._pf
+        assert pf is not None
+        pf.predict_to(t)
+        ok = pf.update(
+            anchor,
+            self._xyz[anchor],
+            float(ekf.position[2]),
+            range_m - ekf.offset_m,
+            sigma_m=p.range_sigma_m * factor,
+            wall_sigma_m=p.wall_noise_m,
+            delay_m_per_m=p.wall_bias_m_per_m,
+            delay_max_m=p.wall_bias_max_m,
+            outlier_share=p.outlier_share,
+        )
+        if not ok:
+            # Every particle ran into a wall or lost all weight: start again from the EKF.
+            self._count("pf_restart")
+            self._pf_start(ekf)
+            return
+        self._pf_sync(ekf)
+
+    def _pf_sync(self, ekf: RangeEKF) -> None:
+        """Keep the cloud's mean (out of walls) and spread: the position the fix reports.
+
+        The EKF itself is left alone: it stays the ranges-only track whose gating, jump test
+        and map correction say whether the ranges agree with each other and with the map.
+        """
+        pf = self._pf
+        fs = self.free_space
+        assert pf is not None and fs is not None
+        m, cov, _ = pf.moments()
+        # A mean in a wall is a cloud split across it: the spread says so, the point must not.
+        nx, ny, moved = fs.constrain(float(m[0]), float(m[1]))
+        self._pf_xy = (nx, ny)
+        self._pf_sigma = math.sqrt(max(float(cov[0, 0] + cov[1, 1]), 0.0) + moved * moved)
 
     def _link_model(
         self, anchor: str, pos: np.ndarray, range_m: float, factor: float
@@ -575,6 +652,7 @@ class Positioner:
         if ekf is not None and ekf.t is not None:
             self._offset_carry = (ekf.t, ekf.offset_m, math.sqrt(max(float(ekf.kf.P[-1, -1]), 0.0)))
         self._ekf = None
+        self._pf = None
 
     def _offset_prior(self, t: float) -> tuple[float, float]:
         p = self.params
@@ -630,6 +708,8 @@ class Positioner:
         self._innov.append(sol.residual_m)
         self._prev_xy = None  # a restart may put the tag anywhere: project, do not stop at walls
         self._apply_map(ekf)
+        if self._uses_particles():
+            self._pf_start(ekf)
         return ekf
 
     def _filter_fix(self, t: float, note: str) -> Fix:
@@ -637,8 +717,12 @@ class Positioner:
         ekf = self._ekf
         assert ekf is not None
         pos = ekf.position
-        fresh = tuple(sorted(a for a, ta in self._applied_t.items() if t - ta <= p.anchor_stale_s))
         err = ekf.horizontal_sigma_m
+        if self._pf is not None:
+            # The particle cloud's mean and spread are the fix; the EKF is the ranges-only check.
+            pos = np.array([self._pf_xy[0], self._pf_xy[1], pos[2]])
+            err = self._pf_sigma
+        fresh = tuple(sorted(a for a, ta in self._applied_t.items() if t - ta <= p.anchor_stale_s))
         if len(fresh) >= 3:
             # Range errors are correlated over time (per-anchor bias, a body that stays in the
             # path), so the filter's covariance shrinks below what the ranges support. Never

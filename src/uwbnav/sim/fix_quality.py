@@ -17,8 +17,10 @@ bearing) truth, ``fixes`` = (t, x, y, valid), ``world`` = the true room) and ret
 from __future__ import annotations
 
 import bisect
+import itertools
 import math
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -124,3 +126,132 @@ def fix_quality(results: Iterable[Any], *, stale_s: float = STALE_S) -> dict[str
         "in_wall": in_wall,
         "in_furniture": in_furn,
     }
+
+
+# ---------------------------------------------------------------------- scripted walks
+
+
+@dataclass
+class ScriptedWalk:
+    """One scripted walk: the truth, the daemon's fixes, the true room, and per-update times.
+
+    Shaped like a :class:`~uwbnav.sim.trial.TrialResult` for :func:`fix_quality` (``track``,
+    ``fixes``, ``world``); ``update_s`` holds the wall-clock time of every ``Positioner.update``.
+    """
+
+    seed: int
+    track: list[tuple[float, float, float, float]]
+    fixes: list[tuple[float, float, float, bool]]
+    world: Any
+    walked_m: float
+    update_s: list[float] = field(default_factory=list)
+    counters: dict[str, int] = field(default_factory=dict)
+
+
+def _walk_positions(path_xy: Sequence[tuple[float, float]], speed: float, settle_s: float, dt: float):
+    """(t, x, y, bearing) every ``dt`` along a polyline at ``speed``, after standing ``settle_s``."""
+    from uwbnav.frames import bearing_deg
+
+    pts = [(float(x), float(y)) for x, y in path_xy]
+    seg = [math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(pts)]
+    cum = np.concatenate(([0.0], np.cumsum(seg)))
+    total = float(cum[-1])
+    out = []
+    t = 0.0
+    first_b = bearing_deg(pts[1][0] - pts[0][0], pts[1][1] - pts[0][1]) if len(pts) > 1 else 0.0
+    while True:
+        s = min(max(t - settle_s, 0.0) * speed, total)
+        i = min(int(np.searchsorted(cum, s, side="right")) - 1, len(seg) - 1)
+        if i < 0 or not seg:
+            x, y, b = pts[0][0], pts[0][1], first_b
+        else:
+            w = (s - cum[i]) / seg[i] if seg[i] > 0 else 0.0
+            a, c = pts[i], pts[i + 1]
+            x, y = a[0] + w * (c[0] - a[0]), a[1] + w * (c[1] - a[1])
+            b = bearing_deg(c[0] - a[0], c[1] - a[1])
+        out.append((t, x, y, b))
+        if s >= total:
+            break
+        t = round(t + dt, 6)
+    return out, total
+
+
+def scripted_walk(
+    map_name: str, seed: int, *, min_trip_m: float = 8.0, radio: Any = None, positioning: Any = None
+) -> ScriptedWalk:
+    """Positioning alone on a walk along a planned route (no guidance, no walker model).
+
+    From one seed: a random free start and a destination of the map (≥ ``min_trip_m`` away
+    along the route), the daemon's own ``RoutePlanner`` route, walked at a constant
+    U(0.4, 1.0) m/s facing along it after 2 s of standing; the sim radio (device list, host
+    requests every 0.25 s when ``uwb.anchor_select = "map"``) ranges from the true position;
+    the daemon's own ``Positioner`` (``build_navigator`` of the sim config) turns them into
+    fixes. What guidance does, or whether a trip would arrive, cannot change these figures.
+    ``radio`` (a ``RadioParams``) and ``positioning`` (a ``PositioningParams``) override the
+    defaults, for experiments.
+    """
+    import time
+
+    from uwbnav.errors import MapError
+    from uwbnav.planning import RoutePlanner
+    from uwbnav.sim.radio import Radio, RadioParams, sim_anchors
+    from uwbnav.sim.trial import _sim_config, build_daemon, bundled_map, room_occupancy
+    from uwbnav.sim.world import ANCHOR_REQUEST_S, make_rngs
+
+    path = str(bundled_map(map_name))
+    cfg = _sim_config(path, None)
+    nav = build_daemon(cfg)
+    pos = nav.positioner
+    if positioning is not None:
+        from uwbnav.positioning import Positioner
+
+        pos = Positioner(
+            pos.anchors, method=pos.method, tag_height_m=pos.tag_height_m, params=positioning,
+            free_space=pos.free_space,
+        )  # fmt: skip
+    navmap = nav.navmap
+    occ = room_occupancy(navmap, path)
+    rng_world, rng_radio, _, rng_speed = make_rngs(seed)
+    planner = RoutePlanner(navmap)
+    x0, x1, y0, y1 = occ.extent_m
+    route = None
+    for _ in range(2000):
+        x, y = float(rng_world.uniform(x0, x1)), float(rng_world.uniform(y0, y1))
+        if occ.clearance_m(x, y, 0.8) < 0.6:
+            continue
+        d = navmap.destinations[int(rng_world.integers(len(navmap.destinations)))]
+        res = planner.plan((x, y), (d.x_m, d.y_m))
+        if res.reachable and res.length_m >= min_trip_m and len(res.path_xy) >= 2:
+            route = res.path_xy
+            break
+    if route is None:
+        raise MapError(f"{map_name}: no scripted walk found for seed {seed}")
+    speed = float(rng_speed.uniform(0.4, 1.0))
+    truth, total = _walk_positions(route, speed, 2.0, 0.02)
+    tag_h = float(cfg.uwb.tag_height_m or 1.7)
+    radio_ = Radio(sim_anchors(navmap.anchors), occ, radio or RadioParams(), rng_radio)
+    ask = getattr(cfg.uwb, "anchor_select", "bridge") == "map"
+    t_end = truth[-1][0]
+    ts = np.array([p[0] for p in truth])
+    fixes: list[tuple[float, float, float, bool]] = []
+    times: list[float] = []
+    next_req = -math.inf
+    while radio_.next_t <= t_end:
+        t = radio_.next_t
+        i = min(int(np.searchsorted(ts, t)), len(truth) - 1)
+        _, x, y, b = truth[i]
+        if ask and t >= next_req:
+            next_req = t + ANCHOR_REQUEST_S
+            radio_.request(pos.preferred_anchors())
+        rec = radio_.measure((x, y, tag_h), b)
+        if rec is None:
+            continue
+        c0 = time.perf_counter()
+        f = pos.update(rec)
+        times.append(time.perf_counter() - c0)
+        if f is not None:
+            fixes.append((f.t, f.x_m, f.y_m, f.valid))
+    track = [p for p in truth if p[0] >= 2.0 - 1e-9] or truth
+    # The standing part counts as truth too: hold the start point from t = 0.
+    track = [(0.0, truth[0][1], truth[0][2], truth[0][3]), *track]
+    return ScriptedWalk(seed, track, fixes, occ, total, times, dict(pos.stats))
