@@ -49,9 +49,10 @@ def gauss_newton(
     p = seed.astype(float).copy()
     b = offset_prior_m
     k = 2 if planar else 3
-    est_b = offset_sigma_m is not None
+    # A zero prior width (offset_prior_sigma_m = 0 is a valid setting) means b is known.
+    est_b = offset_sigma_m is not None and offset_sigma_m > 0.0
     n_unk = k + (1 if est_b else 0)
-    w_prior = (sigma_m / offset_sigma_m) ** 2 if est_b else 0.0
+    w_prior = (sigma_m / offset_sigma_m) ** 2 if est_b and offset_sigma_m else 0.0
     jtj = np.eye(n_unk)
     for _ in range(_ITERATIONS):
         diff = p - xyz
