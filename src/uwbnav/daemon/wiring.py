@@ -431,6 +431,7 @@ def build_app(cfg: Config, *, clock: AppClock | None = None, notifier: Any = Non
         stop_timeout_s=cfg.daemon.stop_timeout_s,
         watch_map=cfg.map.watch,
         reloader=Reloader(cfg),
+        request_anchors=getattr(cfg.uwb, "anchor_select", "bridge") == "map",
     )
     return app
 
