@@ -158,7 +158,8 @@ def test_missing_anchor_reported_once_and_recovery():
     out = nav.tick(5.0)
     lost = [o for o in out if isinstance(o, Status) and o.source == "anchor:A1"]
     assert len(lost) == 1 and lost[0].state == "lost"
-    assert [o.command for o in out if isinstance(o, Say)] == ["anchor_lost"]  # said once, by voice
+    # the caregiver's business: a status for the page and the journal, nothing in the wearer's ears
+    assert not [o for o in out if isinstance(o, Say)]
     later = nav.tick(8.0)
     assert not [o for o in later if isinstance(o, Status | Say)]
     back = nav.feed(Range(8.5, "A1", 2.0))

@@ -20,7 +20,7 @@ from uwbnav.daemon.config import config_from_dict, load_config
 from uwbnav.daemon.mapwatch import MapWatcher
 from uwbnav.daemon.wiring import build_app, build_navigator
 from uwbnav.planning import load_map
-from uwbnav.records import Heading, Range, Route, Say
+from uwbnav.records import Status, Heading, Range, Route, Say
 
 REPO = Path(__file__).resolve().parents[2]
 LAB = REPO / "maps" / "lab"
@@ -116,8 +116,9 @@ def test_a_map_edit_hands_only_the_changed_cells_to_the_planner_and_says_so(lab,
     routes = [r for r in out if isinstance(r, Route)]
     assert routes and routes[-1].reason == "map_change"
     assert routes[-1].waypoints != first[0].waypoints
-    said = [s.command for s in out if isinstance(s, Say)]
-    assert "route_changed" in said  # the short notice
+    # silent: the next direction prompt says what to do; the change is a status for the page
+    assert "route_changed" not in [s.command for s in out if isinstance(s, Say)]
+    assert any(isinstance(s, Status) and s.source == "map" for s in out)
     assert nav.navmap is change.navmap
 
 

@@ -13,20 +13,22 @@ def say(command: str, priority: Priority = Priority.TURN) -> Say:
     return Say(t=0.0, command=command, text=command.replace("_", " "), priority=priority)
 
 
-async def test_turn_spoken_while_another_plays_replaces_the_queued_one():
+async def test_a_turn_cuts_a_playing_notice_which_is_said_again_after_it():
     sp = RecordingSpeaker(manual=True)
     await sp.start()
     sp.say(say("dest_kitchen", Priority.INFO), "en")
     await sp.wait_playing("say:dest_kitchen")
-    sp.say(say("turn_left"), "en")
-    sp.say(say("rotate_left"), "en")
+    sp.say(say("turn_left"), "en")  # cuts the notice, which goes back in the queue
+    sp.say(say("rotate_left"), "en")  # a newer turn replaces the queued one
     sp.say(say("go_straight"), "en")
-    sp.release()
     await sp.wait_playing("say:go_straight")
     sp.release()
+    await sp.wait_playing("say:dest_kitchen")
+    sp.release()
     await sp.wait_idle()
-    assert sp.commands == ["dest_kitchen", "go_straight"]
+    assert sp.commands == ["dest_kitchen", "go_straight", "dest_kitchen"]
     assert sp.health.counters["replaced"] == 2
+    assert sp.health.counters["cut"] == 1
     await sp.close()
 
 

@@ -15,7 +15,8 @@ from uwbnav.guidance import COMMANDS, GuidanceParams, classify
 # The paper's Fig. 5 table: straight 15, rotate 120, no slight band; hysteresis 8.
 P = GuidanceParams(straight_deg=15.0, slight_deg=0.0, rotate_deg=120.0, hysteresis_deg=8.0)
 PAPER_COMMANDS = ("go_straight", "turn_left", "turn_right", "rotate_left", "rotate_right")
-D = GuidanceParams()  # the defaults: straight 10, slight to 45, rotate beyond 95, hysteresis 4
+# a table with a slight band (straight 10, slight to 45, rotate beyond 95, hysteresis 4)
+D = GuidanceParams(straight_deg=10.0, slight_deg=45.0, rotate_deg=95.0, hysteresis_deg=4.0)
 
 
 @pytest.mark.parametrize(
@@ -206,7 +207,7 @@ def test_slight_band_must_sit_between_straight_and_rotate():
     from uwbnav.errors import ConfigError
 
     with pytest.raises(ConfigError, match="slight_deg"):
-        GuidanceParams(slight_deg=8.0)
+        GuidanceParams(slight_deg=12.0)  # inside the straight band (15)
     with pytest.raises(ConfigError, match="slight_deg"):
-        GuidanceParams(slight_deg=93.0)
+        GuidanceParams(slight_deg=108.0)  # within hysteresis of rotate (110 − 5)
     assert GuidanceParams(slight_deg=0.0).slight_deg == 0.0

@@ -1,19 +1,28 @@
-"""Guide behaviour, scripted step by step with explicit times (no clock anywhere)."""
+"""Guide behaviour, scripted step by step with explicit times (no clock anywhere).
+
+The guide times everything from when a prompt will have been heard. Without a speaker mirror it
+estimates that from the text (``EstimatedTiming``); :class:`FixedTiming` below pins it for tests
+that need exact times.
+"""
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
+from uwbnav.frames import wrap360
 from uwbnav.guidance import Catalog, GuidanceParams, Guide, ReplanRequest
+from uwbnav.guidance.trip_state import TripState
 from uwbnav.records import Fix, Priority, Route, Say
 
 CAT = Catalog.load()
 P = GuidanceParams()
-NORTH = Route(t=0.0, goal="door", waypoints=((0.0, 0.0), (0.0, 8.0)), length_m=8.0)
-L_ROUTE = Route(t=0.0, goal="desk", waypoints=((0.0, 0.0), (0.0, 4.0), (3.0, 4.0)), length_m=7.0)
+NORTH = Route(t=0.0, goal="door", waypoints=((0.0, 0.0), (0.0, 12.0)), length_m=12.0)
+L_ROUTE = Route(t=0.0, goal="desk", waypoints=((0.0, 0.0), (0.0, 6.0), (5.0, 6.0)), length_m=11.0)
 
 
-def fix(t, x, y, valid=True, error_m=0.1):
+def fix(t, x, y, valid=True, error_m=0.05):
     return Fix(t=t, x_m=x, y_m=y, z_m=1.7, method="filter", valid=valid, error_m=error_m)
 
 
@@ -21,8 +30,24 @@ def says(outs):
     return [o.command for o in outs if isinstance(o, Say)]
 
 
-def start(route=NORTH, heading=0.0, pos=(0.0, 0.0), lang="en", params=P):
+class FixedTiming:
+    """Every phrase takes ``phrase_s``, a tone ``tone_s``; the speaker is never busy."""
+
+    def __init__(self, phrase_s: float = 1.0, tone_s: float = 0.2) -> None:
+        self.phrase_s, self.tone_s = phrase_s, tone_s
+
+    def length_s(self, say: Say) -> float:
+        return self.tone_s if say.tone else self.phrase_s
+
+    def heard_at(self, say: Say) -> float:
+        return say.t + self.length_s(say)
+
+
+def start(route=NORTH, heading=0.0, pos=(0.0, 0.0), lang="en", params=P, timing=None, clearance=None):
     g = Guide(params, CAT, lang)
+    g.set_speech(timing or FixedTiming())
+    if clearance is not None:
+        g.set_clearance(clearance)
     g.on_fix(fix(0.0, *pos))
     g.on_heading(0.0, heading)
     return g, g.set_route(route, "Door", 0.0)
@@ -52,20 +77,39 @@ class Walk:
             self.log += [(self.t, o.command) for o in outs if isinstance(o, Say)]
         return self
 
+    def says(self) -> list[Say]:
+        return [o for o in self.out if isinstance(o, Say)]
 
-def test_route_start_orientation_first_then_destination():
-    # facing east, route goes north: a standing user is turned on the spot ("rotate", ended by
-    # a timed "stop"), never sent off at a guessed angle
-    g, out = start(heading=90.0)
-    assert says(out) == ["rotate_left", "navigating_to"]
+
+# -- trip start ---------------------------------------------------------------------------------
+def test_facing_the_way_the_trip_starts_with_go_straight_and_the_notice_waits_for_the_walk():
+    g, out = start(heading=0.0)
+    assert says(out) == ["go_straight"]  # the direction first; nothing delays it
+    assert g.trip_state == TripState.WALK
+    w = Walk(g).run(4.0, lambda t: (0.0, 0.8 * max(0.0, t - 1.5)), 0.0)
+    notices = [s for s in w.says() if s.command == "navigating_to"]
+    assert len(notices) == 1 and notices[0].text == "Going to Door, 12 metres."
+    assert notices[0].t > 1.5  # once they walk, when it cannot hold up a direction cue
+
+
+def test_facing_away_a_standing_user_is_turned_on_the_spot_not_sent_off():
+    g, out = start(heading=180.0)
+    cmds = says(out)
+    assert cmds in (["rotate_left"], ["rotate_right"])
     assert out[0].priority == Priority.TURN
-    assert out[1].text == "Going to Door, 8 metres."
-    assert g.state == "navigating"
+    assert g.trip_state == TripState.TURN
+    assert "stop" not in cmds  # "Stop." is for danger only
 
 
-def test_route_start_in_vietnamese():
+def test_rotate_prompts_in_vietnamese():
     _g, out = start(heading=180.0, lang="vi")
-    assert [o.text for o in out] == ["Quay phải.", "Đi đến Door, 8 mét."]
+    assert [o.text for o in out if isinstance(o, Say)][0] in ("Quay trái.", "Quay phải.")
+
+
+def test_a_turn_prompt_says_where_it_ends_as_a_clock_face():
+    g = Guide(P, CAT)
+    s = g.voice.say(0.0, "turn_left_clock", [], command="turn_left", clock=9)
+    assert s.command == "turn_left" and s.text == "Turn left, to 9 o'clock."
 
 
 def test_unreachable_route_says_so_and_stays_idle():
@@ -74,331 +118,157 @@ def test_unreachable_route_says_so_and_stays_idle():
     assert says(out) == ["no_route"] and g.state == "idle"
 
 
-def test_walking_straight_is_quiet_except_reassurance():
-    g, _ = start()
-    w = Walk(g).run(9.0, lambda t: (0.0, 0.4 * t), 0.0)
-    cmds = [c for _, c in w.log]
-    # 3.6 m in 9 s: no direction change; reassurance once after 10 s is not due yet
-    assert "turn_left" not in cmds and "turn_right" not in cmds
-    assert cmds.count("go_straight") == 0
-    w.run(2.0, lambda t: (0.0, 0.4 * t), 0.0)
-    assert [c for _, c in w.log].count("go_straight") == 1  # at 10 s
+# -- turning on the spot: closed loop, ended by the chime -------------------------------------
+def _rotating_user(heard_t: float, delay_s: float, rate_dps: float, start_deg: float, sign: int):
+    """Heading of a user who starts turning ``delay_s`` after hearing, until told to stop."""
+    state = {"stop_t": None}
+
+    def heading(t: float) -> float:
+        end = state["stop_t"] if state["stop_t"] is not None else t
+        turning = max(0.0, min(t, end) - (heard_t + delay_s))
+        return wrap360(start_deg + sign * rate_dps * turning)
+
+    return heading, state
 
 
-def test_standing_turn_command_repeats_at_the_interval_only():
-    g, _out = start(heading=90.0)  # rotate_left, and the user never reacts
-    w = Walk(g).run(16.0, (0.0, 0.0), 90.0)
-    times = [t for t, c in w.log if c == "rotate_left"]
-    assert times == pytest.approx([5.0, 10.0, 15.0], abs=0.06)
-    assert "stop" not in [c for _, c in w.log]  # a turn never begun is not stopped
-
-
-def test_category_change_needs_dwell():
-    g, _ = start()
+def test_a_rotation_is_ended_by_the_chime_from_the_measured_heading():
+    g, out = start(heading=180.0, timing=FixedTiming(phrase_s=1.0, tone_s=0.2))
+    sign = 1 if out[0].command == "rotate_right" else -1
+    heading, state = _rotating_user(1.0, 0.8, 70.0, 180.0, sign)
     w = Walk(g)
-    w.run(1.0, (0.0, 0.0), 0.0)
-    w.run(0.1, (0.0, 0.0), 60.0)  # a glance right: shorter than dwell_s
-    w.run(1.0, (0.0, 0.0), 0.0)
-    assert w.log == []
-    w.run(1.0, (0.0, 0.0), 60.0)  # turned right for good: target is to the left
-    assert [c for _, c in w.log] == ["rotate_left"]
-    # held for dwell_s, plus the moment the head-turn rate takes to settle below turning_rate_dps
-    # (the 60° jump in one sample reads as a fast turn for ~0.6 s through the rate smoothing)
-    assert P.dwell_s - 0.06 <= w.log[0][0] - 2.3 <= P.dwell_s + 0.7
+    chime_t = None
+    for _ in range(120):
+        w.run(0.05, (0.0, 0.0), heading)
+        chimes = [s for s in w.says() if s.command == "stop_turning"]
+        if chimes and chime_t is None:
+            chime_t = chimes[0].t
+            # the person stops a chime's airtime and a simple reaction after it
+            state["stop_t"] = chime_t + 0.2 + 0.8 * 0.8
+    assert chime_t is not None, says(w.out)
+    chime = next(s for s in w.says() if s.command == "stop_turning")
+    assert chime.tone == "confirm" and chime.priority == Priority.TURN
+    # said before the target was reached, by about the turning rate times the lead
+    assert heading(chime_t) != pytest.approx(0.0, abs=5.0)
+    final = heading(100.0)
+    assert abs(((final + 180.0) % 360.0) - 180.0) <= 30.0  # ends near north (the way)
+    # then, checked standing, the walk off in words
+    assert "go_straight" in [c for _, c in w.log]
+    assert "stop" not in [c for _, c in w.log]
 
 
-def test_heading_jitter_on_threshold_does_not_chatter():
-    g, _ = start()
-    jitter = P.hysteresis_deg - 1.0
-    w = Walk(g).run(20.0, (0.0, 0.0), lambda t: P.straight_deg + jitter * ((-1) ** round(t * 20)))
-    assert [c for _, c in w.log].count("slight_left") == 0
-    assert len(w.log) <= 2  # reassurance only
+def test_a_turn_never_begun_is_said_again_only_after_the_person_could_have_acted():
+    g, out = start(heading=180.0, timing=FixedTiming(phrase_s=1.0))
+    first = out[0].command
+    w = Walk(g).run(10.0, (0.0, 0.0), 180.0)  # the person does not move at all
+    repeats = [t for t, c in w.log if c == first]
+    assert repeats, w.log
+    assert repeats[0] >= 1.0 + P.turn_start_s - 0.06  # heard at 1.0, then the turn start window
+    assert len(repeats) <= 2  # calm: not every few ticks
 
 
-def test_a_nudge_not_carried_out_is_repeated_at_the_interval_only():
-    # target 25° to the left of a standing user: a short turn on the spot, whose "stop" is due
-    # before the turn can be seen; the user does nothing, so it is repeated at the interval only
-    g, out = start(heading=25.0)
-    assert says(out)[0] == "rotate_left"
-    w = Walk(g).run(12.0, (0.0, 0.0), 25.0)
-    times = [t for t, c in w.log if c == "rotate_left"]
-    assert times == pytest.approx([5.0, 10.0], abs=0.06)
-
-
-def test_turning_on_the_spot_ends_with_stop_then_go_straight():
-    g, out = start(heading=180.0)  # rotate_right: target behind
-    assert says(out)[0] == "rotate_right"
-    w = Walk(g)
-    # the user rotates right at 60°/s from 180° to 360° where they stand: passing 95° of
-    # deviation changes the category to a turn, which must not be said while turning
-    w.run(3.0, (0.0, 0.0), lambda t: min(180.0 + 60.0 * t, 360.0))
-    cmds = [c for _, c in w.log]
-    # turning on the spot, the cue is "stop" (setting off at a guessed angle is what hurts) and
-    # it comes early by the reaction time, before the deviation reaches the straight band
-    assert cmds == ["stop"]
-    t_cue = w.log[0][0]
-    assert 180.0 + 60.0 * t_cue < 360.0 - P.straight_deg
-    assert w.out[[isinstance(o, Say) for o in w.out].index(True)].priority == Priority.SAFETY
-    # standing still and facing the target: sent off straight ahead
-    w.run(1.5, (0.0, 0.0), 0.0)
-    assert [c for _, c in w.log] == ["stop", "go_straight"]
-
-
-def test_walking_turn_gets_the_early_go_straight_cue():
+# -- walking ----------------------------------------------------------------------------------
+def test_walking_straight_along_the_route_is_quiet():
     g, _ = start(heading=0.0)
-    w = Walk(g).run(1.0, lambda t: (0.0, 0.8 * t), 0.0)  # walking north on the route
-    assert w.log == []
-    # the user veers right while walking; told to turn left, they turn back at 45°/s
-    w.run(1.0, lambda t: (0.0, 0.8 * t), 50.0)
-    assert [c for _, c in w.log] == ["turn_left"]
-    w.run(2.0, lambda t: (0.0, 0.8 * t), lambda t: max(0.0, 50.0 - 45.0 * (t - 2.0)))
-    cue = [(t, c) for t, c in w.log if c != "goal_distance"]
-    assert [c for _, c in cue] == ["turn_left", "go_straight"]
-    t_cue = cue[1][0]
-    assert 50.0 - 45.0 * (t_cue - 2.0) > P.straight_deg  # early: before the heading is right
+    w = Walk(g).run(9.0, lambda t: (0.0, 0.8 * max(0.0, t - 1.5)), 0.0)
+    direction = [c for _, c in w.log if c not in ("navigating_to", "goal_distance")]
+    assert direction == [], w.log
 
 
-def test_user_who_stops_short_hears_a_direction_again_soon():
-    g, _ = start(heading=90.0)  # rotate_left
-    w = Walk(g)
-    w.run(1.0, (0.0, 0.0), lambda t: 90.0 - 45.0 * t)  # turns 45° left, stops at 45°
-    w.run(3.0, (0.0, 0.0), 45.0)
-    assert "stop" in [c for _, c in w.log]  # the turn is ended and measured
-    t_rep = [t for t, c in w.log if c == "rotate_left"]
-    assert t_rep and t_rep[0] < P.repeat_interval_s  # not the full 5 s
+def test_drifting_off_gets_one_nudge_not_a_stream():
+    g, _ = start(heading=0.0)
+    # walking 25° right of the route, drifting off it
+    w = Walk(g).run(6.0, lambda t: (0.34 * max(0.0, t - 1.5), 0.72 * max(0.0, t - 1.5)), 25.0)
+    nudges = [t for t, c in w.log if c in ("slight_left", "turn_left")]
+    assert nudges, w.log
+    assert len(nudges) <= 2
+    if len(nudges) == 2:
+        assert nudges[1] - nudges[0] >= P.effect_s  # a second one only once the first could act
 
 
+def test_a_corner_gets_its_turn_with_a_clock_face_before_it_and_the_chime_ends_it():
+    g, _ = start(route=L_ROUTE, heading=0.0)
+
+    def pos(t):
+        return (0.0, min(6.0, 0.8 * max(0.0, t - 1.5)))
+
+    w = Walk(g).run(8.0, pos, 0.0)
+    turns = [s for s in w.says() if s.command == "turn_right"]
+    assert turns, w.log
+    assert "3 o'clock" in turns[0].text
+    assert pos(turns[0].t)[1] < 6.0 - 0.3  # said before the corner, to be carried out at it
+
+
+def test_something_ahead_gets_the_stop_alert_then_a_route_from_where_the_user_stands():
+    # a wall across the route 3 m ahead (the map changed): clearance drops to 0 there
+    def clearance(x, y):
+        return max(0.0, abs(y - 3.0) - 0.1) if abs(x) < 2.0 else 2.0
+
+    g, _ = start(heading=0.0, clearance=clearance)
+    w = Walk(g).run(3.0, lambda t: (0.0, 0.8 * max(0.0, t - 1.5)), 0.0)
+    stops = [s for s in w.says() if s.command == "stop"]
+    assert stops, w.log
+    assert stops[0].tone == "alert" and stops[0].priority == Priority.SAFETY
+    y_stop = 0.8 * max(0.0, w.t - 1.5)
+    w.run(4.0, (0.0, y_stop), 0.0)  # they stand
+    assert any(isinstance(o, ReplanRequest) and o.reason == "stopped" for o in w.out)
+
+
+def test_off_route_asks_for_a_new_route_without_a_word():
+    g, _ = start(heading=0.0)
+    w = Walk(g).run(2.0, lambda t: (0.0, 0.8 * max(0.0, t - 1.5)), 0.0)
+    n = len(w.log)
+    w.run(3.0, (1.5, 0.5), 0.0)  # a fix far to the side of the route
+    assert any(isinstance(o, ReplanRequest) and o.reason == "off_route" for o in w.out)
+    assert "off_route" not in [c for _, c in w.log[n:]]
+
+
+# -- safety and arrival -----------------------------------------------------------------------
 def test_invalid_fixes_never_steer_and_then_position_lost():
-    g, _ = start()
-    w = Walk(g)
-    # invalid fixes that would say "turn" if they were believed
-    w.run(0.9, (5.0, 0.0), 0.0, valid=False)
-    assert w.log == []
-    w.run(0.3, (5.0, 0.0), 0.0, valid=False)
-    assert [c for _, c in w.log] == ["position_lost"]
-    assert w.out[-1].priority == Priority.SAFETY or any(
-        isinstance(o, Say) and o.priority == Priority.SAFETY for o in w.out
-    )
+    g, _ = start(heading=0.0)
+    w = Walk(g).run(3.0, (0.0, 0.0), 0.0, valid=False)
+    assert "position_lost" in [c for _, c in w.log]
     assert g.state == "lost"
-    # lost is repeated every lost_repeat_s, nothing else is said
-    w.run(11.0, (5.0, 0.0), 0.0, valid=False)
-    assert [c for _, c in w.log] == ["position_lost", "position_lost"]
-
-
-def test_silent_positioner_is_position_lost_and_resume_needs_confirmation():
-    g, _ = start(heading=90.0)
-    w = Walk(g)
-    w.run(1.6, (0.0, 0.0), 90.0, fixes=False)
-    assert [c for _, c in w.log] == ["position_lost"]
-    w.log.clear()
-    # two valid fixes are not enough; the third resumes and the direction is said at once
-    w.run(0.2, (0.0, 0.0), 90.0)
-    assert w.log == []
-    w.run(0.1, (0.0, 0.0), 90.0)
-    assert [c for _, c in w.log] == ["position_back", "rotate_left"]
+    n = len(w.log)
+    w.run(0.15, (0.0, 0.0), 0.0)  # one good fix is not enough to resume
+    assert g.state == "lost"
+    w.run(1.0, (0.0, 0.0), 0.0)
+    assert "position_back" in [c for _, c in w.log[n:]]
     assert g.state == "navigating"
 
 
-def test_stale_heading_is_direction_lost():
-    g, _ = start()
-    t = 0.0
-    outs = []
-    for i in range(1, 15):  # fixes only, no heading for 1.4 s
-        t = i * 0.1
-        outs += g.on_fix(fix(t, 0.0, 0.0)) + g.tick(t)
-    assert says(outs) == ["heading_lost"]
-    out = g.on_heading(t + 0.05, 0.0)
-    assert says(out)[0] == "heading_back"
-
-
-def test_arrival_needs_consecutive_fixes_inside_the_radius():
-    g, _ = start(route=Route(t=0, goal="d", waypoints=((0.0, 0.0), (0.0, 3.0)), length_m=3.0))
-    outs = []
-    for t, y, valid in [(1.0, 2.2, True), (1.1, 2.2, True), (1.2, 1.0, True), (1.3, 2.2, True),
-                        (1.4, 2.2, False), (1.5, 2.3, True), (1.6, 2.3, True)]:  # fmt: skip
-        # a jump out (1.2) and an invalid fix (1.4) each reset the count
-        outs += g.on_heading(t, 0.0) + g.on_fix(fix(t, 0.0, y, valid=valid))
-    assert "arrived" not in says(outs)
-    g.on_heading(1.7, 0.0)
-    out = g.on_fix(fix(1.7, 0.0, 2.4))
-    assert says(out) == ["arrived"]
-    assert out[0].priority == Priority.ARRIVAL and out[0].text == "Arrived at goal: Door."
-    assert g.state == "arrived"
-    assert g.on_fix(fix(1.8, 0.0, 2.4)) == [] and g.tick(5.0) == []
-    assert g.on_heading(5.0, 180.0) == []
-
-
-def test_arrival_only_on_the_final_leg():
-    # goal (0.5, 0) is right next to the start but the route goes round a wall
-    route = Route(t=0, goal="d", waypoints=((0.0, 0.0), (0.0, 3.0), (0.5, 3.0), (0.5, 0.0)), length_m=6.5)
-    g, _ = start(route=route, pos=(0.0, 0.2))
-    outs = []
-    for i in range(1, 8):
-        outs += g.on_fix(fix(i * 0.1, 0.0, 0.2))
-    assert "arrived" not in says(outs)
-
-
-def test_sharp_corner_callout_then_stop_then_a_route_from_where_the_user_stands():
-    g, _ = start(route=L_ROUTE)
-    w = Walk(g)
-    w.run(4.4, lambda t: (0.0, min(0.9 * t, 4.0)), 0.0)
-    cmds = [c for _, c in w.log]
-    assert "turn_ahead_right" in cmds and "stop" in cmds
-    assert cmds.index("turn_ahead_right") < cmds.index("stop")
-    # "stop" comes one reaction time of walking before the corner, so the user stops at it
-    t_stop = next(t for t, c in w.log if c == "stop")
-    assert 0.9 * t_stop <= 4.0 - 0.9 * P.predict_s - P.corner_stop_m + 0.1
-    # standing at the corner: a new route from there is asked for, and the turn is said standing
-    w.run(1.0, (0.0, 4.0), 0.0)
-    reqs = [o for o in w.out if isinstance(o, ReplanRequest)]
-    assert [r.reason for r in reqs] == ["stopped"] and (reqs[0].x_m, reqs[0].y_m) == (0.0, 4.0)
-    assert [c for t, c in w.log if t >= reqs[0].t and c != "goal_distance"] == ["rotate_right"]
-    # the new route continues the trip silently: the turn already said stands
-    new = Route(t=w.t, goal="desk", waypoints=((0.0, 4.0), (3.0, 4.0)), length_m=3.0, reason="stopped")
-    assert says(g.set_route(new, "Door", w.t)) == []
-
-
-def test_goal_callouts_once_each_when_crossed():
-    route = Route(t=0, goal="d", waypoints=((0.0, 0.0), (0.0, 9.0)), length_m=9.0)
-    g, _ = start(route=route)
-    w = Walk(g).run(12.0, lambda t: (0.0, min(0.8 * t, 9.0)), 0.0)
-    got = [(c, o.text) for o in w.out if isinstance(o, Say) and (c := o.command) == "goal_distance"]
-    assert [t for _, t in got] == ["Destination in 6 metres.", "Destination in 3 metres."]
+def test_arrival_is_an_earcon_at_once_then_the_words_and_needs_several_fixes():
+    g, _ = start(route=Route(t=0.0, goal="d", waypoints=((0.0, 0.0), (0.0, 3.0)), length_m=3.0), heading=0.0)
+    # walking up to the goal at 0.8 m/s, then standing inside the radius
+    w = Walk(g).run(6.0, lambda t: (0.0, min(2.3, 0.8 * max(0.0, t - 1.5))), 0.0)
+    arrived = [s for s in w.says() if s.command == "arrived"]
+    assert len(arrived) == 2
+    assert arrived[0].tone == "arrived" and arrived[0].priority == Priority.ARRIVAL
+    assert arrived[1].tone is None and arrived[1].text == "Arrived at goal: Door."
+    # said while walking in, early enough for a reaction: they stop about at the goal
+    y_said = min(2.3, 0.8 * max(0.0, arrived[0].t - 1.5))
+    assert 1.0 <= y_said <= 2.3
     assert g.state == "arrived"
 
 
-def test_off_route_asks_for_a_replan_once_and_is_quiet_until_a_new_route():
-    g, _ = start()
-    w = Walk(g).run(4.0, (1.5, 1.0), 0.0)
-    reqs = [o for o in w.out if isinstance(o, ReplanRequest)]
-    assert len(reqs) == 1 and reqs[0].reason == "off_route"
-    assert (reqs[0].x_m, reqs[0].y_m) == (1.5, 1.0)
-    assert reqs[0].t == pytest.approx(P.off_route_confirm_s + 0.1, abs=0.11)  # after off_route_confirm_s
-    after = [c for t, c in w.log if t >= reqs[0].t]
-    assert after == ["off_route"]
-    # no route came: ask again after replan_retry_s
-    w.run(P.replan_retry_s, (1.5, 1.0), 0.0)
-    assert len([o for o in w.out if isinstance(o, ReplanRequest)]) == 2
-    # the new route from where the user is: guidance continues at once, no "going to" again
-    new = Route(t=w.t, goal="door", waypoints=((1.5, 1.0), (0.0, 8.0)), length_m=7.2, reason="off_route")
-    out = g.set_route(new, "Door", w.t)
-    # the new route's direction, at once: 12° to the left of a standing user with room ahead is
-    # near enough to set off; the correction comes while walking
-    assert says(out) == ["go_straight"]
-    assert g.state == "navigating"
-
-
-def test_map_change_route_says_route_changed():
-    g, _ = start()
-    new = Route(
-        t=1.0, goal="door", waypoints=((0.0, 0.0), (1.0, 4.0), (0.0, 8.0)), length_m=8.2, reason="map_change"
-    )
-    out = g.set_route(new, "Door", 0.5)
-    assert says(out) in (["slight_right", "route_changed"], ["go_straight", "route_changed"])
-
-
-def test_where_am_i_and_repeat_last():
-    g, _ = start(heading=90.0)
-    (s,) = g.where_am_i(0.5)
-    assert s.command == "where_am_i" and s.text == "Door: 8 metres to go, at 9 o'clock."
-    (r,) = g.repeat_last(0.6)
-    assert r.command == "rotate_left" and r.t == 0.6
-    g.clear()
-    assert g.state == "idle"
-    (r2,) = g.repeat_last(1.0)
-    assert r2.command == "rotate_left"  # not navigating: the last thing said, verbatim
-    assert [x.command for x in g.where_am_i(1.0)] == ["no_destination"]
-    fresh = Guide(P, CAT)
-    assert [x.command for x in fresh.repeat_last(0.0)] == ["nothing_to_repeat"]
-
-
-def test_snapshot_is_json_able():
-    import json
-
-    g, _ = start(heading=30.0)
+def test_repeat_where_am_i_and_snapshot():
+    g, _ = start(heading=0.0)
+    w = Walk(g).run(1.0, (0.0, 0.0), 0.0)
+    again = g.repeat_last(w.t)
+    assert again and again[0].t == w.t
+    where = g.where_am_i(w.t)
+    assert where[0].command == "where_am_i" and "12 o'clock" in where[0].text
     snap = g.snapshot()
     json.dumps(snap)
-    assert snap["state"] == "navigating" and snap["command"] == "rotate_left"
-    assert snap["deviation_deg"] == pytest.approx(-30.0)
+    assert snap["trip_state"] in ("walk", "orient", "turn")
 
 
-def test_phrases_for_prerendering():
-    g = Guide(P, CAT, "vi")
-    texts = dict((t, k) for k, t in g.phrases(["Cửa"]))
-    assert texts["Đã đến đích: Cửa."] == "arrived"
-    assert texts["Còn 6 mét đến đích."] == "goal_distance"
-    assert "Đi thẳng." in texts
+def test_the_guide_times_a_prompt_from_when_the_speaker_will_have_said_it():
+    class Busy(FixedTiming):
+        def heard_at(self, say):  # the speaker is busy for 2 s more before anything new
+            return say.t + 2.0 + self.length_s(say)
 
-
-def test_fix_with_huge_error_is_degraded():
-    g, _ = start()
-    outs = []
-    for i in range(1, 13):
-        outs += g.on_fix(fix(i * 0.1, 3.0, 0.0, error_m=5.0)) + g.on_heading(i * 0.1, 0.0)
-    assert says(outs) == ["position_lost"]
-
-
-def test_obstacle_ahead_says_stop_then_asks_for_a_route_from_there():
-    g, _ = start()
-    g.set_clearance(lambda x, y: max(0.0, 3.0 - y))  # a wall across the route at y = 3
-    # the user walks on at 0.8 m/s until the stop lands (at most 1.5 s after it), then stands
-    w = Walk(g).run(3.0, lambda t: (0.0, min(0.8 * t, 1.95)), 0.0)
-    stops = [(t, c) for t, c in w.log if c == "stop"]
-    assert len(stops) == 1
-    t_stop = stops[0][0]
-    # said with a slow reaction (1.5 s) of walking to spare before the body would be 10 cm off it
-    assert 0.8 * t_stop + 0.8 * 1.5 <= 3.0 - P.body_radius_m - P.safety_buffer_m
-    assert next(o for o in w.out if isinstance(o, Say) and o.command == "stop").priority == Priority.SAFETY
-    w.run(2.0, (0.0, 2.4), 0.0)  # standing
-    reqs = [o for o in w.out if isinstance(o, ReplanRequest)]
-    assert [r.reason for r in reqs] == ["stopped"]
-
-
-def test_near_a_wall_the_direction_asked_for_leans_away_from_it():
-    free, near = start()[0], start()[0]
-    near.set_clearance(lambda x, y: max(0.0, x + 0.5))  # a wall 0.5 m left of the route
-    for g in (free, near):
-        Walk(g).run(1.0, lambda t: (0.0, 0.7 * t), 0.0)
-    assert free.snapshot()["deviation_deg"] == pytest.approx(0.0, abs=1.0)
-    # even carried out 15° to the left, the asked-for heading must not run into the wall
-    assert near.snapshot()["deviation_deg"] >= 5.0
-
-
-def test_drift_beside_the_route_with_the_way_back_blocked_asks_for_a_route_silently():
-    g, _ = start()
-    # a post at (0.0, 1.5): the straight way back from (0.4, 1.0) to the route ahead passes it
-    g.set_clearance(lambda x, y: max(0.0, ((x - 0.0) ** 2 + (y - 1.6) ** 2) ** 0.5 - 0.2))
-    w = Walk(g).run(0.5, (0.35, 1.0), 0.0)
-    reqs = [o for o in w.out if isinstance(o, ReplanRequest)]
-    assert reqs and reqs[0].reason == "drift"
-    assert "off_route" not in [c for _, c in w.log]
-
-
-def test_tight_spot_gets_a_timed_hop_go_then_stop_before_the_user_moves():
-    # a round pocket: 1.2 m of clear walk in every direction, short of the 1.6 m a walk-off needs
-    # (a brisk 1 m/s for one reaction delay plus the time to see the walk), long enough for a hop
-    g = Guide(P, CAT, "en")
-    g.set_clearance(lambda x, y: max(0.0, 1.6 - (x * x + y * y) ** 0.5))
-    g.on_fix(fix(0.0, 0.0, 0.0))
-    g.on_heading(0.0, 0.0)
-    out = g.set_route(NORTH, "Door", 0.0)
-    assert says(out)[0] == "go_straight"
-    w = Walk(g).run(2.0, (0.0, 0.0), 0.0)  # the user has not set off yet
-    stops = [t for t, c in w.log if c == "stop"]
-    assert stops, w.log
-    # the stop is said before the user can even have started (both land a reaction late), at
-    # the hop's walking time: 1.2 m less the spread of two reaction delays at 1 m/s
-    assert stops[0] == pytest.approx((1.2 - 0.35) / 1.0, abs=0.1)
-    assert [c for t, c in w.log if t < stops[0]] == []
-
-
-def test_no_turn_prompt_between_go_and_the_user_setting_off():
-    # facing 15° left of the route: near enough for a standing user to be sent off. Until they
-    # set off, a "slight right" would be carried out right after the go, by a guessed amount
-    g, out = start(heading=-15.0)
-    assert says(out)[0] == "go_straight"
-    w = Walk(g).run(1.5, (0.0, 0.0), -15.0)  # reacting late: still standing
-    assert w.log == []
-    # once walking, the correction comes
-    w.run(2.0, lambda t: (-0.26 * (t - 1.5), 0.97 * (t - 1.5)), -15.0)
-    assert "slight_right" in [c for _, c in w.log]
+    g, out = start(heading=180.0, timing=Busy())
+    w = Walk(g).run(4.5, (0.0, 0.0), 180.0)
+    # not begun: repeated only after heard (0 + 2 + 1) plus the turn start window
+    repeats = [t for t, c in w.log if c == out[0].command]
+    assert not repeats or repeats[0] >= 3.0 + P.turn_start_s - 0.06

@@ -29,7 +29,7 @@ def test_required_names_exist():
         "arrival_radius_m",
         "arrival_confirm_fixes",
         "repeat_interval_s",
-        "min_gap_s",
+        "effect_s",
         "callout_distances_m",
         "off_route_m",
         "stale_fix_s",

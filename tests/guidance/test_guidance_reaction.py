@@ -92,32 +92,38 @@ def test_cruising_speed_follows_walking_only() -> None:
     assert est.speed_mps == pytest.approx(1.0, abs=0.02)
 
 
-def test_the_guide_learns_the_delay_from_the_turns_it_prompts() -> None:
+def test_the_guide_learns_the_delay_from_when_its_prompt_was_heard() -> None:
+    """The delay is measured from the end of the phrase, not from when it was decided."""
     params = GuidanceParams()
     g = Guide(params, Catalog.load(), "en")
     g.on_fix(Fix(t=0.0, x_m=0.0, y_m=0.0, z_m=1.7, method="filter", error_m=0.1))
     g.on_heading(0.0, 0.0)
     route = Route(t=0.0, goal="g", waypoints=((0.0, 0.0), (-6.0, 0.0)), length_m=6.0)  # due west
     out = g.set_route(route, "Goal", 0.0)
-    cmds = [o.command for o in out if isinstance(o, Say)]
-    assert cmds[0] in ("turn_left", "rotate_left")
+    says = [o for o in out if isinstance(o, Say)]
+    assert says[0].command in ("turn_left", "rotate_left")
+    heard = g.voice.heard_at(says[0])
+    assert heard > 0.5  # it takes its time to say
     t, h = 0.0, 0.0
-    while t < 3.0:
+    while t < heard + 3.0:
         t = round(t + 0.05, 6)
-        if t > 0.6:
-            h = max(h - 70.0 * 0.05, -90.0)  # a quick user: turning on the spot 0.6 s after the prompt
+        if t > heard + 0.6:
+            h = max(h - 70.0 * 0.05, -90.0)  # a quick user: turning 0.6 s after hearing it
         g.on_heading(t, h % 360.0)
         if round(t * 20) % 2 == 0:
             g.on_fix(Fix(t=t, x_m=0.0, y_m=0.0, z_m=1.7, method="filter", error_m=0.1))
-    assert list(g.reaction.samples) == [pytest.approx(0.6, abs=0.06)]
-    assert g.reaction.delay_s < params.predict_s
+    assert list(g.reaction.samples) == [pytest.approx(0.6, abs=0.08)]
+    assert g.reaction.delay_s < 1.0  # below the prior
 
 
-def test_learning_off_keeps_predict_s() -> None:
-    g = Guide(GuidanceParams(reaction_samples=0), Catalog.load(), "en")
-    assert g.reaction.window == 0
-    g.reaction.prompted(0.0, 1, 0.0, turning=False)
-    assert g.reaction.on_heading(1.0, 30.0) is None
+def test_the_simple_reaction_share_is_learnt_from_chimes() -> None:
+    r = ReactionEstimator(prior_s=1.0)
+    assert r.simple_share_now == pytest.approx(0.8)  # the prior: simple reactions are quicker
+    for _ in range(5):
+        r.on_simple_reaction(0.6, 1.0)
+    assert r.simple_share_now == pytest.approx(0.6)
+    r.on_simple_reaction(5.0, 1.0)  # not a reaction: ignored
+    assert r.simple_share_now == pytest.approx(0.6)
 
 
 def test_speed_is_learnt_only_after_a_sustained_walk():

@@ -42,9 +42,11 @@ async def test_person_selects_the_wanted_destination_then_starts(session: SimSes
     assert first[0] == ButtonEvent(first[0].t, "select", "press")
     target = session._target
     other = next(d for d in session.navmap.destinations if d is not target)
+    # each name is heard when it has been said (the speaker's own timing), then pressed on
     session.hear(Say(session.clock.now, "destination", f"{other.spoken.get('en', other.name)}."))
+    nxt = await asyncio.wait_for(_take(buttons, 1), 10)
     session.hear(Say(session.clock.now, "destination", f"{target.spoken.get('en', target.name)}."))
-    nxt = await asyncio.wait_for(_take(buttons, 2), 10)
+    nxt += await asyncio.wait_for(_take(buttons, 1), 10)
     assert [b.button for b in nxt] == ["select", "start"]
     session.hear(Say(session.clock.now, "go_straight", "Go straight."))
     await asyncio.sleep(0.1)
@@ -61,5 +63,10 @@ def test_tap_speaker_lets_the_walker_hear(session: SimSession) -> None:
             said.append(s)
 
     tap = session.tap_speaker(Speaker())
-    tap.say(Say(0.0, "go_straight", "Go straight."))
-    assert said and session.world.heard[-1].command == "go_straight"
+    t0 = session.clock.now
+    tap.say(Say(t0, "go_straight", "Go straight."))
+    assert said  # the speaker voices it at once
+    assert not session.world.heard  # the person has not heard it yet: it takes its airtime
+    session.world.advance(t0 + 3.0)
+    assert session.world.heard[-1].command == "go_straight"
+    assert session.world.heard[-1].t > t0 + 0.5  # heard when the phrase ended

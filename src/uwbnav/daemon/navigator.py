@@ -435,6 +435,7 @@ class Navigator:
             self.planner.move_start((fix.x_m, fix.y_m))
         changed, result = self.planner.update_map(navmap)
         out.extend(self._adopt_anchors(t, navmap))
+        self._adopt_free_space(navmap)
         self.navmap = navmap
         if hasattr(self.selector, "set_destinations"):
             self.selector.set_destinations(navmap.destinations)
@@ -442,6 +443,18 @@ class Navigator:
         if self.state == "navigating" and result is not None and changed:
             out.extend(self._adopt(t, result, "map_change"))
         return self._note(out)
+
+    def _adopt_free_space(self, navmap: Any) -> None:
+        """Fixes keep respecting the map: the positioner gets the reloaded map's free space.
+
+        Only when it was given one (positioning without a floor plan stays so).
+        """
+        pos = self.positioner
+        if getattr(pos, "free_space", None) is None or not hasattr(pos, "set_free_space"):
+            return
+        from uwbnav.positioning.mapfit import free_space_for_map
+
+        pos.set_free_space(free_space_for_map(navmap))
 
     def _adopt_anchors(self, t: float, navmap: Any) -> list[Record]:
         """Re-anchor positioning when a reloaded map moved its anchors.
@@ -469,6 +482,7 @@ class Navigator:
                 tag_height_m=pos.tag_height_m,
                 calibration=pos.calibration,
                 params=pos.params,
+                free_space=getattr(pos, "free_space", None),
             )
         except ValueError as e:  # AnchorError: keep positioning on the old anchors
             log.warning("map reload: new anchors unusable (%s); positioning keeps the old ones", e)

@@ -102,7 +102,7 @@ class UtteranceQueue:
             (item.priority == Priority.SAFETY and current.priority > Priority.SAFETY)
             or (item.priority == Priority.TURN and current.priority == Priority.INFO and current.say is not None)
         )
-        if res.preempt and current is not None and item.priority == Priority.TURN:
+        if res.preempt and current is not None and item.priority == Priority.TURN and current not in self._items:
             # the notice is said again after the cue (once: it goes back with its own place)
             self._items.append(current)
         return res
