@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from collections import deque
 
-from uwbnav.frames import bearing_deg, wrap180, wrap360
+from uwbnav.frames import bearing_deg, heading_vector, wrap180, wrap360
 from uwbnav.guidance.stand_point import StandPoint
 
 #: heading samples further apart than this do not give a turn rate
@@ -27,6 +27,10 @@ STANDING_MPS = 0.2
 WALKING_MPS = 0.28
 #: turning faster than this: the user is turning (head sway stays below)
 TURNING_DPS = 15.0
+#: the track follows the fixes with a time constant of this per metre of fix error (at most the
+#: second); 0.05 m fixes in an open room: 0.1 s, the fixes themselves
+TRACK_TAU_PER_M = 2.5
+TRACK_TAU_MAX_S = 1.0
 #: a standing position needs this many fixes before it replaces the last fix
 STAND_MIN_FIXES = 3
 #: walking also means having got somewhere: this far over :data:`MOVE_BASELINE_S` (fix noise
@@ -43,7 +47,8 @@ class Motion:
     """The user's measured pose and motion, from valid fixes and map headings."""
 
     def __init__(self) -> None:
-        self.pos: tuple[float, float] | None = None
+        self.pos: tuple[float, float] | None = None  # the track through the fixes (see on_fix)
+        self.raw_pos: tuple[float, float] | None = None  # the last valid fix itself
         self.pos_t: float | None = None  # last valid fix
         self.fix_t: float | None = None  # last fix of any quality
         self.heading: float | None = None
@@ -57,10 +62,30 @@ class Motion:
         self._stand = StandPoint()
 
     def on_fix(self, t: float, x: float, y: float, error_m: float = 0.0) -> None:
-        """A valid fix (``error_m``: its 1σ error estimate)."""
-        self.fix_t = t
+        """A valid fix (``error_m``: its 1σ error estimate).
+
+        :attr:`pos` is not the raw fix but a track through the fixes: carried on along the
+        heading at the measured speed, pulled toward each fix with a time constant that grows
+        with the fix's error. Where walls between tag and anchors scatter fixes by tens of
+        centimetres across a corridor, a walker's own motion is the better guide to where they
+        are in the next half second; in an open room (small errors) the track is the fixes.
+        """
         self.error_m = error_m if math.isfinite(error_m) else 0.0
-        self.pos, self.pos_t = (x, y), t
+        if self.pos is None or self.pos_t is None or not 0.0 < t - self.pos_t <= 1.0:
+            track = (x, y)
+        else:
+            dt = t - self.pos_t
+            v = self.speed_mps if self.speed_mps >= WALKING_MPS else 0.0
+            px, py = self.pos
+            if v > 0.0 and self.heading is not None:
+                ux, uy = heading_vector(self.heading)
+                px, py = px + ux * v * dt, py + uy * v * dt
+            tau = min(TRACK_TAU_MAX_S, TRACK_TAU_PER_M * self.error_m)
+            k = 1.0 if tau <= 1e-6 else 1.0 - math.exp(-dt / tau)
+            track = (px + k * (x - px), py + k * (y - py))
+        self.fix_t = t
+        self.raw_pos = (x, y)
+        self.pos, self.pos_t = track, t
         self._hist.append((t, x, y))
         while self._hist and t - self._hist[0][0] > MOVE_BASELINE_S:
             self._hist.popleft()
