@@ -20,7 +20,7 @@ from uwbnav.daemon.config import config_from_dict, load_config
 from uwbnav.daemon.mapwatch import MapWatcher
 from uwbnav.daemon.wiring import build_app, build_navigator
 from uwbnav.planning import load_map
-from uwbnav.records import Status, Heading, Range, Route, Say
+from uwbnav.records import Heading, Range, Route, Say, Status
 
 REPO = Path(__file__).resolve().parents[2]
 LAB = REPO / "maps" / "lab"

@@ -36,7 +36,7 @@ def test_model_against_real_wavs(lang, tmp_path) -> None:
     for rate in (160, 175):
         real = PhraseDurations(lang, rate_wpm=rate, cache_dir=tmp_path)
         assert real.source == "espeak-ng"
-        for key in CAT.keys():
+        for key in CAT.keys():  # noqa: SIM118 - a Catalog is not a mapping
             fields = {k: v for k, v in FIELDS[lang].items() if k in CAT.fields(key)}
             text = CAT.text(key, lang, **fields)
             wav = real.duration_s(text)

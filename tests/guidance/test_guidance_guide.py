@@ -103,7 +103,7 @@ def test_facing_away_a_standing_user_is_turned_on_the_spot_not_sent_off():
 
 def test_rotate_prompts_in_vietnamese():
     _g, out = start(heading=180.0, lang="vi")
-    assert [o.text for o in out if isinstance(o, Say)][0] in ("Quay trái.", "Quay phải.")
+    assert next(o.text for o in out if isinstance(o, Say)) in ("Quay trái.", "Quay phải.")
 
 
 def test_a_turn_prompt_says_where_it_ends_as_a_clock_face():

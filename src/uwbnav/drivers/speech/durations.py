@@ -103,8 +103,8 @@ class PhraseDurations:
     """
 
     _lock = threading.Lock()
-    #: per-process memory shared by every instance: (voice, rate, text) -> seconds
-    _memo: ClassVar[dict[tuple[str, int, str], float]] = {}
+    #: per-process memory shared by every instance: (voice, rate, text, measured) -> seconds
+    _memo: ClassVar[dict[tuple[str, int, str, bool], float]] = {}
 
     def __init__(
         self,
@@ -128,7 +128,7 @@ class PhraseDurations:
 
     def duration_s(self, text: str) -> float:
         """Seconds the speaker takes to say ``text`` (player latency not included)."""
-        key = (self.voice, self.rate_wpm, text)
+        key = (self.voice, self.rate_wpm, text, self._exe is not None)
         got = self._memo.get(key)
         if got is not None:
             return got

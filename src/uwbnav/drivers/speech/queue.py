@@ -100,9 +100,18 @@ class UtteranceQueue:
         self._add(item, res)
         res.preempt = current is not None and (
             (item.priority == Priority.SAFETY and current.priority > Priority.SAFETY)
-            or (item.priority == Priority.TURN and current.priority == Priority.INFO and current.say is not None)
+            or (
+                item.priority == Priority.TURN
+                and current.priority == Priority.INFO
+                and current.say is not None
+            )
         )
-        if res.preempt and current is not None and item.priority == Priority.TURN and current not in self._items:
+        if (
+            res.preempt
+            and current is not None
+            and item.priority == Priority.TURN
+            and current not in self._items
+        ):
             # the notice is said again after the cue (once: it goes back with its own place)
             self._items.append(current)
         return res
