@@ -12,8 +12,9 @@ import argparse
 import sys
 from pathlib import Path
 
-#: A seed whose trip crosses the room with turns; any seed works.
-DEMO_SEED = 1
+#: A trip that shows the whole protocol: a turn on the spot ended by the chime, the walk off, a
+#: corner taken walking, the arrival. Not every seed arrives (docs/simulation.md has the rates).
+DEMO_SEED = 5
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

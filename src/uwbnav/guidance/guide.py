@@ -733,6 +733,8 @@ class Guide:
         )
         if t < self._quiet_until and not urgent:
             return
+        if not urgent and self._corner_soon(t):
+            return  # the corner's own turn is about to be said: a nudge now would be undone by it
         # where the user will be when a correction said now takes effect
         horizon = self.voice.length_s(SLIGHT_LEFT) + self.reaction.delay_s + p.effect_s
         d = m.speed_mps * horizon
@@ -775,6 +777,16 @@ class Guide:
             if abs(g.bend_at(k, _BEND_SPAN_M)) > p.corner_deg:
                 return k
         return None
+
+    def _corner_soon(self, t: float) -> bool:
+        """The next corner's turn prompt falls due within a correction's effect time."""
+        m, g = self.motion, self._geom
+        assert g is not None and m.pos is not None
+        k = self._next_corner()
+        if k is None:
+            return False
+        lead = self.voice.length_s(SLIGHT_LEFT) + 2.0 * self.reaction.delay_s + self._p.effect_s
+        return g.distance_to(m.pos, k) <= self._speed_now(t) * (lead + self.voice.length_s(TURN_LEFT))
 
     def _corner(self, t: float, out: list[Out]) -> bool:
         """A real corner ahead: its turn, timed to be carried out at the corner."""
