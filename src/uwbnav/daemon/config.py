@@ -99,7 +99,7 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
     ),
     "imu": (
         _k("backend", "str", "bno055", "", "heading source", choices=IMU_BACKENDS, plugin=True),
-        _k("i2c_bus", "int", 1, "", "bno055: /dev/i2c-N (3 for the i2c-gpio overlay, HARDWARE.md §2)", min=0, max=20),
+        _k("i2c_bus", "int", 1, "", "bno055: /dev/i2c-N (3 for the i2c-gpio overlay, docs/devices.md)", min=0, max=20),
         _k("address", "int", 0x28, "", "bno055: I2C address (0x28 with ADR low, 0x29 high)", min=0x08, max=0x77),
         _k("mode", "str", "ndof", "", "bno055 fusion mode: ndof (absolute), imu (no magnetometer, drifts), compass", choices=("ndof", "imu", "compass")),
         _k("rate_hz", "float", 20.0, "Hz", "bno055: heading samples per second (fusion runs at 100 Hz)", min=1.0, max=100.0),

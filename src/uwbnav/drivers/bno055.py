@@ -1,6 +1,6 @@
 """BNO055 heading source over I2C (smbus2): NDOF fusion, persisted calibration, self-healing link.
 
-What it does, in order (HARDWARE.md §2):
+What it does, in order (docs/devices.md):
 
 1. Open ``/dev/i2c-<bus>`` and read CHIP_ID (0xA0), tolerating the NACKs of a chip still booting.
 2. **Warm start** when the chip already runs the configured mode and axis map (the daemon was

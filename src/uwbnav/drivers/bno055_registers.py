@@ -92,7 +92,7 @@ AXIS_REMAP_PRESETS: dict[str, tuple[int, int]] = {
 EULER_LSB_PER_DEG = 16.0
 QUAT_LSB = float(1 << 14)
 
-#: which sensors must read 3 before the calibration is worth saving, per mode (HARDWARE.md §2)
+#: which sensors must read 3 before the calibration is worth saving, per mode (docs/devices.md)
 _NEEDS_CALIBRATED = {
     "ndof": ("sys", "gyro", "accel", "mag"),
     "ndof_fmc_off": ("sys", "gyro", "accel", "mag"),

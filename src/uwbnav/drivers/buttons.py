@@ -118,7 +118,7 @@ class GpioButtonPanel(RecordSource):
             "directory; on a PC use the sim buttons backend"
         )
         # gpiozero reports each pin library it skips as a warning on stderr; collect them so the
-        # reasons go into our message or the log instead (a silent fallback is HARDWARE.md §0.7)
+        # reasons go into our message or the log instead (a silent fallback is docs/devices.md)
         with warnings.catch_warnings(record=True) as skipped:
             warnings.simplefilter("always", PinFactoryFallback)
             try:

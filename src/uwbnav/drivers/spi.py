@@ -1,7 +1,7 @@
 """DW1000 on the Pi's SPI bus: identity probe only.
 
 A bare DWM1000 cannot range by itself: two-way ranging needs the reply scheduled at an exact
-chip time, which Linux/Python cannot meet reliably (HARDWARE.md §1.1), and every anchor needs
+chip time, which Linux/Python cannot meet reliably (docs/positioning.md), and every anchor needs
 its own host anyway. uwbnav therefore probes the DEV_ID register (0x00, expect 0xDECA0130) to
 say what is attached, and asks for a UART bridge (arduino-dw1000 on an ESP32/Arduino, or
 DWM1001 PANS) for ranging.

@@ -32,7 +32,7 @@ class GuidanceParams:
         45.0,
         "a walking user heading within this of the way on hears nothing: walking without sight "
         "wobbles ~4° rms and drifts, and a prompt for less would be one every few steps "
-        "(HARDWARE.md §7 suggests 15–20°).",
+        "(wayfinding practice suggests 15–20°).",
     )
     slight_deg: float = tunable(
         40.0,
@@ -202,7 +202,7 @@ class GuidanceParams:
         0.3,
         5.0,
         "'arrived' once the user stands, or will stop, inside this distance of the goal: 1–1.5 m for "
-        "ranging noise and body NLOS (HARDWARE.md §7), within reach of a long cane.",
+        "ranging noise and body NLOS (audio wayfinding practice), within reach of a long cane.",
     )
     arrival_confirm_fixes: int = tunable(
         3,

@@ -1,6 +1,6 @@
 """Per-anchor range offsets: measured once standing at a known point, subtracted from every range.
 
-A DW1000 link reads long by a near-constant amount (antenna delay; HARDWARE.md §1.4), different
+A DW1000 link reads long by a near-constant amount (antenna delay; docs/positioning.md), different
 for each anchor. Standing still at a surveyed point, ``offset = median(range) − true distance``
 per anchor; the median ignores the occasional NLOS range of a recording. File format::
 
@@ -40,7 +40,7 @@ from uwbnav.records import Range
 MIN_SAMPLES = 10
 
 #: Offsets larger than this are a wrong --at point or wrong anchor coordinates, not antenna delay:
-#: the largest uncalibrated DW1000 offset users report is +75 cm (HARDWARE.md §1.4).
+#: the largest uncalibrated DW1000 offset users report is +75 cm (docs/positioning.md).
 MAX_OFFSET_M = 1.0
 
 #: Spread (max − min) of the offsets between anchors beyond which they contradict each other:

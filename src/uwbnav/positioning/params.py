@@ -56,7 +56,7 @@ class PositioningParams:
         "σ",
         1.0,
         10.0,
-        "innovation gate: a range further than this from the prediction is not applied (HARDWARE.md §1.4).",
+        "innovation gate: a range further than this from the prediction is not applied (docs/positioning.md).",
     )
     gate_floor_m: float = tunable(
         0.25,

@@ -9,7 +9,7 @@ dropouts included) and runs the product's :func:`uwbnav.positioning.calibrate` o
 trips then run on a calibrated installation exactly as the product is meant to be installed.
 What calibration cannot remove (noise, NLOS through furniture, the body) stays in every range.
 
-In a building no one point sees every anchor. The installer then does what HARDWARE.md §1.4
+In a building no one point sees every anchor. The installer then does what docs/positioning.md
 asks (each anchor from a point in line of sight, a few metres off): the survey adds points,
 each chosen to see as many of the anchors not yet surveyed as possible, and all recordings go
 into one multi-stop calibration (:func:`uwbnav.positioning.calibration.calibrate_stops`).

@@ -3,7 +3,7 @@
 What it models, per range:
 
 * Gaussian noise ``sigma_m`` and a per-anchor constant offset drawn once per world around
-  ``bias_m`` (antenna-delay residue: DW1000 ranges read long until calibrated, HARDWARE.md §1.4);
+  ``bias_m`` (antenna-delay residue: DW1000 ranges read long until calibrated, docs/positioning.md);
 * NLOS: when the line from tag to anchor passes through solid cells below their top (walls are
   full height; with a layout, furniture has a height by kind, so a helmet tag sees over tables
   but not past a tall cabinet; without one every solid cell is a wall), the first path is

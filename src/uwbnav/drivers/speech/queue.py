@@ -1,6 +1,6 @@
 """What to say next: the pure queue rules, independent of how anything is played.
 
-Rules (issue 4, HARDWARE.md §7):
+Rules (issue 4, audio wayfinding practice):
 
 * Order by :class:`~uwbnav.records.Priority` (SAFETY < ARRIVAL < TURN < INFO), first come first
   served inside one priority.

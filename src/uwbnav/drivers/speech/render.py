@@ -1,7 +1,7 @@
 """Phrase → WAV rendering with a cache on disk, in one dedicated worker thread.
 
 pyttsx3 cannot interrupt an utterance and misbehaves when driven repeatedly or from several
-threads on a Pi (HARDWARE.md §4), so it is used only to *render*: ``save_to_file`` +
+threads on a Pi (docs/devices.md), so it is used only to *render*: ``save_to_file`` +
 ``runAndWait`` in one thread that owns the engine. If pyttsx3 cannot start, the worker falls
 back to the ``espeak-ng -w`` command line (same voices, same output format); if that fails too,
 rendering raises :class:`~uwbnav.errors.SpeechError` and the speaker goes tones-only.

@@ -42,7 +42,7 @@ class Speaker(abc.ABC):
     """Base of every speech sink. All public methods are safe to call from the asyncio loop.
 
     :param pre_tone: play a short notification tone before each spoken instruction
-        (Wayfindr sound design, HARDWARE.md §7): ``notify`` for turns and information,
+        (Wayfindr sound design, audio wayfinding practice): ``notify`` for turns and information,
         ``alert`` for safety prompts, ``arrived`` for arrival.
     :param max_queue: bound of the utterance queue.
     """

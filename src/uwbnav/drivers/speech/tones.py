@@ -1,7 +1,7 @@
 """The earcons: short tones generated as 16-bit mono WAV files (no audio assets in the repo).
 
 Each tone is a list of (frequency_hz, duration_s) notes, a sine with 5 ms fades (no clicks,
-HARDWARE.md §4). They are distinct by contour so a user learns them without words (Wayfindr:
+docs/devices.md). They are distinct by contour so a user learns them without words (Wayfindr:
 "use distinct alert sounds for different purposes"):
 
 * ``notify``: one soft 60 ms blip played before each spoken instruction (speech is coming);
