@@ -40,7 +40,6 @@ class TurnWatch:
     t_heard: float
     walking: bool
     started_t: float | None = None
-    peak_dps: float = 0.0
     #: how far round the asked way the target is (degrees, may exceed 180: the long way round)
     total_deg: float = -1.0
     _turned: float = 0.0
@@ -100,7 +99,6 @@ class TurnWatch:
                 return "unheard"
             else:
                 return "wait"
-        self.peak_dps = max(self.peak_dps, toward)
         if remaining <= max(0.0, toward, rate_floor_dps) * lead_s + margin_deg:
             return "chime"
         if still_s >= SETTLE_S:
