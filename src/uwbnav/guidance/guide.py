@@ -45,7 +45,7 @@ from uwbnav.guidance.deviation import (
     classify,
     direction_of,
 )
-from uwbnav.guidance.motion import WALKING_MPS, Motion
+from uwbnav.guidance.motion import Motion
 from uwbnav.guidance.params import GuidanceParams
 from uwbnav.guidance.reaction import ReactionEstimator
 from uwbnav.guidance.route_geometry import RouteGeometry
@@ -856,7 +856,9 @@ class Guide:
         s = self.voice.say(t, GO_STRAIGHT, out) if spoken else self.voice.chime(t, out, walking=True)
         heard = self.voice.heard_at(s)
         if not spoken and self._watch is not None and self._watch.delay_s is not None:
+            # a walking turn teaches the simple delay, not the turning rate on the spot
             self._chime_heard = (heard, self._watch.sign, self._watch.delay_s)
+            self._chime_turn = None
         self._watch = None
         self._trip = TripState.WALK
         self._go_heard_t = heard
@@ -1065,4 +1067,4 @@ class Guide:
         return r.speed_mps if r.speed_learnt else max(r.speed_mps, _BRISK_MPS)
 
 
-__all__ = ["GUIDE_KEYS", "PRIORITIES", "WALKING_MPS", "Guide", "Out", "spoken_distance_m"]
+__all__ = ["GUIDE_KEYS", "PRIORITIES", "Guide", "Out", "spoken_distance_m"]
