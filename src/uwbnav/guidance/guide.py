@@ -90,6 +90,8 @@ STOP_TONE = "alert"
 _NOMINAL_SPEED_MPS = 0.7
 #: the fast end of indoor walking without sight: what safety assumes until the pace is learnt
 _BRISK_MPS = 1.0
+#: a slow reaction: what safety assumes of a person until their own has been measured
+_SAFE_DELAY_PRIOR_S = 1.6
 #: what people turn for "slight": from a nudge to a third of a right angle
 _SLIGHT_READ_DEG = (5.0, 35.0)
 #: ... and what most people turn for it (after tries in a tight spot, the fan checked shrinks to this)
@@ -1008,13 +1010,24 @@ class Guide:
             return m.speed_mps
         return self._pace_mps() if self._setting_off(t) else 0.0
 
+    def _safe_simple_delay_s(self) -> float:
+        """The stop reaction safety counts on: the person's own once measured, a slow one before.
+
+        Until two of their reactions have been seen nothing says this person is not one of the
+        slow ones (people react 0.5–2 s late), and a stop that lands late is a collision.
+        """
+        r = self.reaction
+        if len(r.samples) >= 2:
+            return r.simple_delay_s
+        return max(r.simple_delay_s, r.simple_share_now * _SAFE_DELAY_PRIOR_S)
+
     def _stop_dist_m(self) -> float:
         """How far the user walks before a "Stop." said now has them standing."""
         m, p = self.motion, self._p
         v = max(m.speed_mps, self._pace_mps())
         return v * (
             self.voice.length_s("stop", tone=STOP_TONE)
-            + self.reaction.simple_delay_s
+            + self._safe_simple_delay_s()
             + _HALT_TIME_S
             + p.stop_margin_s
         )
@@ -1055,7 +1068,7 @@ class Guide:
         v = self._pace_mps()
         full = v * (
             self.voice.length_s("stop", tone=STOP_TONE)
-            + self.reaction.simple_delay_s
+            + self._safe_simple_delay_s()
             + _HALT_TIME_S
             + self._p.walk_off_s
         )
