@@ -81,9 +81,9 @@ def test_short_static_batch_summary() -> None:
 def test_short_static_batch_per_person(who: str, least_ok: int, most_collisions: int) -> None:
     """A regression alarm per person preset, with speech taking its time (not the target).
 
-    12 trips of batch seed 0 on the lab arrive 7 (default) and 6 (stress) times today, with 2
-    and 1 collisions; 200-trip figures and the targets they fall short of are in
-    docs/simulation.md. The floors leave one trip of slack for changes that reshuffle draws.
+    12 trips of batch seed 0 on the lab arrive 8 (default) and 7 (stress) times today, with 2
+    and 0 collisions; 200-trip figures and the targets they fall short of are in
+    docs/simulation.md. The floors leave slack for changes that reshuffle the random draws.
     """
     s = run_batch("static", 12, seed=0, map_path=LAB, workers=2, person=who)
     outcomes = [r.outcome for r in s.results]
