@@ -15,6 +15,7 @@ replay to the same spoken instructions. The caller must feed records with non-de
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 from collections.abc import Iterable
@@ -45,6 +46,7 @@ HEADING_STALE_S = 2.0
 def _mirrored(method: Any) -> Any:
     """A public entry point: the Says it returns go into the speech mirror (once, at the top)."""
 
+    @functools.wraps(method)
     def wrapper(self: Navigator, *args: Any, **kwargs: Any) -> list[Record]:
         self._depth += 1
         try:
@@ -58,8 +60,6 @@ def _mirrored(method: Any) -> Any:
                     self.speech.push(r)
         return out
 
-    wrapper.__doc__ = method.__doc__
-    wrapper.__name__ = method.__name__
     return wrapper
 
 

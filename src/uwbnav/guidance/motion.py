@@ -56,7 +56,6 @@ class Motion:
         self.rate_dps = 0.0
         self.valid_run = 0
         self.error_m = 0.0
-        self.still_since: float | None = None  # heading steady since
         self._hist: deque[tuple[float, float, float]] = deque()
         self._headings: deque[tuple[float, float]] = deque()  # (t, unwrapped bearing) of the last second
         self._stand = StandPoint()
@@ -116,10 +115,6 @@ class Motion:
         while self._headings and t - self._headings[0][0] > 1.0:
             self._headings.popleft()
         self.heading, self.heading_t = b, t
-        if abs(self.rate_dps) > TURNING_DPS:
-            self.still_since = None
-        elif self.still_since is None:
-            self.still_since = t
 
     def rate_over_dps(self, window_s: float) -> float:
         """Turn rate over the last ``window_s`` of headings (less lag than the smoothed rate)."""
@@ -180,10 +175,6 @@ class Motion:
     def turning(self) -> bool:
         """The heading moves."""
         return abs(self.rate_dps) > TURNING_DPS
-
-    def still_for(self, t: float) -> float:
-        """Seconds the heading has been steady (0 while turning)."""
-        return 0.0 if self.still_since is None else max(0.0, t - self.still_since)
 
     @property
     def stand_xy(self) -> tuple[float, float] | None:

@@ -182,21 +182,22 @@ class SpeechChannel:
             self._ready_t = None
             return
         self._ready_t = t if self._queue else None
-        lead = PLAYER_LATENCY_S
-        if item.say is not None and item.say.tone is None and self.pre_tone:
-            lead += tone_duration_s(PRIORITY_TONE[item.priority]) + PLAYER_LATENCY_S
-        self._playing = _Playing(item, t, t + lead, t + self._length_s(item))
+        self._playing = _Playing(item, t, t + self._lead_s(item), t + self._length_s(item))
         if item.say is not None:
             self.counts["said"] += 1
+
+    def _lead_s(self, u: Utterance) -> float:
+        """From start to the words (or the tone): the player's latency, and the pre-tone if any."""
+        lead = PLAYER_LATENCY_S
+        if u.say is not None and u.say.tone is None and self.pre_tone:
+            lead += tone_duration_s(PRIORITY_TONE[u.priority]) + PLAYER_LATENCY_S
+        return lead
 
     def _length_s(self, u: Utterance) -> float:
         if u.say is None or u.say.tone is not None:
             tone = u.tone if u.say is None else u.say.tone
-            return PLAYER_LATENCY_S + tone_duration_s(tone or "notify")
-        lead = PLAYER_LATENCY_S
-        if self.pre_tone:
-            lead += tone_duration_s(PRIORITY_TONE[u.priority]) + PLAYER_LATENCY_S
-        return lead + max(0.0, float(self.airtime_s(u.say.text)))
+            return self._lead_s(u) + tone_duration_s(tone or "notify")
+        return self._lead_s(u) + max(0.0, float(self.airtime_s(u.say.text)))
 
     def _finish(self, p: _Playing, t: float, *, cut: bool) -> Played:
         words = max(1e-9, p.t_end - p.t_speech)
