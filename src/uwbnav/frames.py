@@ -1,4 +1,4 @@
-"""Angle conventions shared by every layer (see CONTRACTS.md "Frames and units").
+"""Angle conventions shared by every layer (see docs/formats.md "Frames and units").
 
 Bearings are compass style: degrees clockwise from map +y, 0 = +y ("up the plan"), 90 = +x.
 A signed deviation is ``wrap180(target - heading)``: positive means the target lies to the

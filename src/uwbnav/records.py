@@ -1,7 +1,7 @@
 """Typed records that flow between the stages, one JSON line each in a session log.
 
 Every record is a frozen, slotted dataclass with SI units in its field names. ``to_dict`` gives
-the session-log form (CONTRACTS.md): a ``"type"`` key plus the fields, with the contract's key
+the session-log form (docs/formats.md): a ``"type"`` key plus the fields, with the contract's key
 names (``range_m``, ``yaw_deg``, ``x``/``y``/``z`` for fixes). ``record_from_dict`` is the
 inverse; it returns ``None`` for a ``type`` it does not know, so logs written by a newer version
 still replay.

@@ -68,7 +68,7 @@ def test_english_and_vietnamese_differ_and_cache_is_per_voice(tmp_path):
 
 
 def test_one_engine_renders_each_phrase_itself_not_the_one_before(tmp_path):
-    """pyttsx3 is known to speak one behind (HARDWARE.md §0.8): each file must hold its own phrase."""
+    """pyttsx3 is known to speak one behind (pyttsx3 2.99 on Linux): each file must hold its own phrase."""
     need_engine("pyttsx3")
     short, long = "Stop.", "Turn left, then go straight for five metres to the meeting table by the window."
     worker = RenderWorker(tmp_path, engines=("pyttsx3",))

@@ -84,7 +84,7 @@ def tlv_reply(ranges, err=0):
 
 def test_tlv_loc_get_reply_is_parsed_tlv_by_tlv():
     frame = tlv_reply([(0x022E, 3440, 100), (0x9280, 5120, 80), (0x1, 1000, 1), (0xC0DE, 7000, 0)])
-    assert len(frame) == 101  # HARDWARE.md: 3 + 15 + 3 + 80
+    assert len(frame) == 101  # 4 anchors: 3 + 15 + 3 + 80 bytes
     assert frame_length(frame + b"\x40\x01") == 101
     ws = parse_loc_get(frame)
     assert [(w.wire_id, w.range_m, w.quality) for w in ws][:2] == [("22E", 3.44, 100.0), ("9280", 5.12, 80.0)]

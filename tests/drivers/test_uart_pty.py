@@ -165,7 +165,7 @@ async def test_tlv_device_that_never_gives_ranges_marks_the_source_degraded(pty_
     dev = asyncio.create_task(device())
     recs = await _collect(src, 1)
     await asyncio.wait_for(dev, 2.0)
-    assert degraded and "dwm1001-tlv" in degraded[0] and "uwb.format" in degraded[0]
+    assert degraded and "dwm1001-tlv" in degraded[0] and "uwb.backend" in degraded[0]
     assert src.health.counters["tlv_errors"] >= 10
     assert recs[0].range_m == 1.5 and src.health.state == "closed"
 

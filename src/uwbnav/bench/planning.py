@@ -1,7 +1,7 @@
 """``uwbnav bench planning``: D* Lite on the paper room and on a generated 100 × 100 m floor.
 
 Scenario on each grid (the walker's grid: obstacles inflated by the 0.25 m body radius, pure
-1 / √2 step costs, the CONTRACTS.md planner API): the initial plan (construction included), then
+1 / √2 step costs, the planner API of docs/architecture.md): the initial plan (construction included), then
 with the walker a quarter of the way along the route, the replan after a 3 × 3 obstacle appears
 on the path 1 m ahead, after a furniture block moves onto the path, and after the walker drifts
 1 m off the path; cells expanded in each; the same replans by a from-scratch A* for the ratio.

@@ -1,8 +1,8 @@
 """``uwbnav calibrate``: per-anchor range offsets from recordings made at known points.
 
-One recording at one point is the CONTRACTS.md form (``RANGES.jsonl --at X,Y[,Z]``). Several
-stops in one run: give several recordings, each followed by its own ``--at`` (``A.jsonl --at
-1,2 B.jsonl --at=-3,4``), or one ``--at`` for all. A session log's heading lines tell how many
+One recording at one point is the simplest form (``RANGES.jsonl --at X,Y[,Z]``). Several
+stops in one run: give the recordings, then one ``--at`` per recording in the same order
+(``A.jsonl B.jsonl --at 1,2 --at=-3,4``), or one ``--at`` for all. A session log's heading lines tell how many
 headings a stop covered; a stop without them counts as one pose.
 """
 
@@ -32,7 +32,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("calibrate", help="per-anchor range offsets from recordings at known points")
     # argparse would read "-1.9,-1.4" as an option; a value shaped like coordinates is a value.
     p._negative_number_matcher = _NEGATIVE  # type: ignore[attr-defined]
-    p.add_argument("--anchors", required=True, metavar="A.json", help="anchors.json (CONTRACTS.md)")
+    p.add_argument("--anchors", required=True, metavar="A.json", help="anchors.json (docs/formats.md)")
     p.add_argument(
         "ranges",
         nargs="+",

@@ -1,4 +1,4 @@
-"""``uwbnav locate``: position fixes from a range log, one JSON line per fix on stdout (CONTRACTS.md)."""
+"""``uwbnav locate``: position fixes from a range log, one JSON line per fix on stdout (docs/formats.md)."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ log = logging.getLogger("uwbnav.locate")
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
     p = sub.add_parser("locate", help="position fixes from a range log (JSON Lines on stdout)")
-    p.add_argument("--anchors", required=True, metavar="A.json", help="anchors.json (CONTRACTS.md)")
+    p.add_argument("--anchors", required=True, metavar="A.json", help="anchors.json (docs/formats.md)")
     p.add_argument("ranges", metavar="RANGES.jsonl", help="range or session log")
     p.add_argument("--method", choices=METHODS, default="filter", help="solver (default: filter)")
     p.add_argument(
@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
         if not isinstance(rec, Range):
             continue
         if t_prev is not None and rec.t < t_prev:
-            # Logs are in time order (CONTRACTS.md): a step back is a merged or restarted log.
+            # Logs are in time order (docs/formats.md): a step back is a merged or restarted log.
             if n_back == 0:
                 log.warning(
                     "%s: time runs backwards at t=%s (after t=%s); such ranges are skipped, or the "

@@ -1,6 +1,6 @@
 """Entry point of the ``uwbnav`` command.
 
-Exit codes (CONTRACTS.md): 0 success, 2 bad usage or bad input (one line on stderr naming the
+Exit codes (docs/formats.md): 0 success, 2 bad usage or bad input (one line on stderr naming the
 file, key or line), 1 any other failure. Tracebacks are shown only with ``UWBNAV_DEBUG=1``.
 """
 

@@ -3,7 +3,7 @@
 Runs a session log (or a plain range log) through the same Navigator the daemon builds from
 ``--config``, as fast as possible and deterministically, and prints what it produces. Rotated
 parts of one session are given in order. With ``--json`` every event is one JSON line; spoken
-ones are exactly ``{"t", "type": "say", "command", "text"}`` (CONTRACTS.md). ``--verify`` also
+ones are exactly ``{"t", "type": "say", "command", "text"}`` (docs/formats.md). ``--verify`` also
 compares the spoken instructions with the ones the log recorded and exits 1 if they differ.
 """
 

@@ -89,7 +89,7 @@ class Navigator:
     lang:
         Language code for everything said.
     heading_offset_deg:
-        Added to the raw IMU yaw to give the map bearing (CONTRACTS.md).
+        Added to the raw IMU yaw to give the map bearing (docs/formats.md).
     """
 
     def __init__(

@@ -1,4 +1,4 @@
-"""Replay a range or session log (CONTRACTS.md) as a live source.
+"""Replay a range or session log (docs/formats.md) as a live source.
 
 Yields every record of the log in file order with its recorded ``t`` (ranges, headings,
 buttons, and any other type the log holds unless ``kinds`` filters), sleeping the recorded gaps

@@ -48,7 +48,7 @@ TLV_POLL_S = 0.1
 _MAX_TLV = 512
 #: This many TLV polls in a row without a usable reply, or text lines in a row without a range,
 #: mark the source degraded: the port is open but the device speaks something else (wrong
-#: ``uwb.format`` or baud rate, a DWM1001 left in shell mode, anchors out of reach).
+#: ``uwb.backend`` or baud rate, a DWM1001 left in shell mode, anchors out of reach).
 _SILENT_POLLS = 10
 _SILENT_LINES = 50
 #: The host's anchor list (``uwb.anchor_select = "map"``) goes to the bridge at most this
@@ -233,8 +233,8 @@ class UartRangeSource(RecordSource):
         if self._misses >= limit and self.health.state == "ok":
             self.health.state = "degraded"
             self.health.detail = (
-                f"{self.port} open but {self._misses} {what} in a row gave no range: check uwb.format "
-                f"({self.fmt}) and the baud rate ({self.baudrate}), and that the anchors are powered"
+                f"{self.port} open but {self._misses} {what} in a row gave no range: check uwb.backend "
+                f"(format {self.fmt}) and the baud rate ({self.baudrate}), and that the anchors are powered"
             )
             log.warning("UWB UART: %s", self.health.detail)
 

@@ -1,6 +1,6 @@
 """Read range logs and session logs (JSON Lines).
 
-A range log is a session log whose lines have no ``type`` (CONTRACTS.md), so one reader serves
+A range log is a session log whose lines have no ``type`` (docs/formats.md), so one reader serves
 both. Damage is handled the way a black box must be: a last line cut off by a crash is skipped
 with a warning; a malformed line in the middle is skipped and reported with its line number (or,
 with ``strict=True``, raises :class:`LogFormatError`). Nothing readable is dropped.

@@ -1,4 +1,4 @@
-"""The session recorder: the daemon's black box, one JSON line per record (CONTRACTS.md).
+"""The session recorder: the daemon's black box, one JSON line per record (docs/formats.md).
 
 Every input record (range, heading, button) and every output record (fix, plan, say, status),
 plus the daemon's own control lines (``session``, ``tick``, ``source``, ``map``, ...; see

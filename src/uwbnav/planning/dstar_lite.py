@@ -10,7 +10,7 @@ edges whose cost changed have their ``rhs`` repaired, and the search fixes what 
 Graph: a step to one of the 8 neighbours; a diagonal step only when both cells it passes
 between are free (no corner cutting). A step from ``a`` to ``b`` costs its geometric length
 (1 or √2 cells) times the mean of the two cells' cost multipliers. Without multipliers (the
-CONTRACTS.md planner API) every multiplier is 1, so a step costs 1 or √2. Multipliers are ≥ 1,
+planner API of docs/architecture.md) every multiplier is 1, so a step costs 1 or √2. Multipliers are ≥ 1,
 which keeps the octile distance an admissible, consistent heuristic, and the mean makes every
 edge symmetric, so predecessors and successors are the same cells with the same costs.
 
@@ -147,7 +147,7 @@ class DStarLite:
             "last_seeded": 0,  # seeded cells of the last plan() (non-zero only on the seeding one)
         }
 
-    # -- public API (CONTRACTS.md) -----------------------------------------------------------
+    # -- public API (docs/architecture.md) -------------------------------------------------------
 
     @property
     def start(self) -> Cell:

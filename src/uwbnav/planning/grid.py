@@ -1,6 +1,6 @@
 """The occupancy grid the planners search: a boolean array ``[row, col]``, row 0 at the bottom.
 
-Frames follow CONTRACTS.md: ``row = floor((y - origin_y) / resolution)``, ``col = floor((x -
+Frames follow docs/formats.md: ``row = floor((y - origin_y) / resolution)``, ``col = floor((x -
 origin_x) / resolution)``, and a cell's centre is at ``origin + (index + 0.5) * resolution``.
 """
 

@@ -39,7 +39,7 @@ class PlanResult:
     goal_xy: XY | None = field(default=None, compare=False)
 
     def to_dict(self) -> dict[str, object]:
-        """The ``uwbnav plan --json`` object (CONTRACTS.md) plus ``reachable`` and ``note``."""
+        """The ``uwbnav plan --json`` object (docs/formats.md), ``reachable`` and ``note`` included."""
         return {
             "path": [[round(x, 3), round(y, 3)] for x, y in self.path_xy],
             "waypoints": [[round(x, 3), round(y, 3)] for x, y in self.waypoints_xy],

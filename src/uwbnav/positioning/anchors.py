@@ -1,4 +1,4 @@
-"""Anchor coordinates: the ``anchors.json`` file of CONTRACTS.md and the same dict form in map sidecars.
+"""Anchor coordinates: the ``anchors.json`` file (docs/formats.md) and the same dict form in map sidecars.
 
 ``{"anchors": [{"id": "A1", "x": 0.0, "y": 0.0, "z": 2.4}, ...]}``: metres in the map frame; extra
 keys are allowed and ignored. Every problem is an :class:`~uwbnav.errors.AnchorError` naming the
@@ -88,7 +88,7 @@ def anchors_from_dicts(items: Sequence[dict[str, Any]], source: str) -> list[Anc
 
 
 def load_anchors(path: str | Path) -> list[Anchor]:
-    """Read an ``anchors.json`` file (CONTRACTS.md); raises :class:`AnchorError` naming file and key."""
+    """Read an ``anchors.json`` file (docs/formats.md); raises :class:`AnchorError` naming file and key."""
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")

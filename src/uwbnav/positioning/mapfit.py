@@ -1,6 +1,6 @@
 """What the floor plan says about positions and radio links: free space, walls, line of sight.
 
-Pure: plain numpy grids in the CONTRACTS.md cell convention (``[row, col]``, row 0 at the
+Pure: plain numpy grids in the cell convention of docs/formats.md (``[row, col]``, row 0 at the
 bottom, ``origin`` = lower-left corner, outside the grid = solid), no map loader, no config.
 The daemon builds a :class:`FreeSpace` from the map it already holds (``FreeSpace.from_grid``)
 and hands it to the :class:`~uwbnav.positioning.Positioner`, which then

@@ -71,7 +71,7 @@ class BatchSummary:
         return sum(r.success for r in self.results)
 
     def to_dict(self) -> dict[str, Any]:
-        """The CONTRACTS.md summary keys plus breakdowns."""
+        """The documented ``uwbnav simulate --json`` summary keys plus breakdowns."""
         res = self.results
         ok = [r for r in res if r.success]
         ratios = [r.path_ratio for r in ok if math.isfinite(r.path_ratio)]

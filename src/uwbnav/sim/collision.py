@@ -1,6 +1,6 @@
 """The simulated world's ground truth of what is solid, and the collision test.
 
-:class:`Occupancy` is the *true* floor: a boolean grid ``blocked[row, col]`` in the CONTRACTS.md
+:class:`Occupancy` is the *true* floor: a boolean grid ``blocked[row, col]`` in the docs/formats.md
 cell convention (row 0 at the bottom, ``origin`` the lower-left corner). Outside the grid counts
 as solid (the room's walls). The world's occupancy is independent of the map the daemon uses:
 in the ``rearranged`` scenario they differ on purpose.

@@ -1,7 +1,7 @@
 """Simulated BNO055 heading: the true head bearing plus noise and slow drift, in the sensor's frame.
 
 The daemon adds the config's ``heading_offset_deg`` to the raw yaw to get a map bearing
-(CONTRACTS.md), so the simulated sensor reports ``true − offset (+ errors)``: the daemon's
+(docs/formats.md), so the simulated sensor reports ``true − offset (+ errors)``: the daemon's
 offset maps it back. Errors: white noise ``sigma_deg`` per sample, plus a drift that is a slow
 random walk (``drift_deg_per_sqrt_s``) bounded to ``drift_max_deg``: the magnetometer-fused NDOF
 heading wanders by a few degrees indoors near steel furniture but does not run away.

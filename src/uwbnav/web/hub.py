@@ -202,7 +202,7 @@ class StatusHub:
                 if not isinstance(record, dict):
                     self._rejected += 1
                     return
-            kind = record.get("type", "range")  # CONTRACTS.md: a line without type is a range
+            kind = record.get("type", "range")  # docs/formats.md: a line without type is a range
             t = record.get("t")
             if (
                 isinstance(t, int | float)

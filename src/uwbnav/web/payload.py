@@ -14,7 +14,7 @@ Payload, ``version`` 1::
      "destinations": [{"name": "door", "x": 1.2, "y": 6.9}, ...],
      "heading_offset_deg": 0.0}
 
-Cell codes: 0 free, 1 inside the inflation zone only, 2 obstacle (CONTRACTS.md cell frame).
+Cell codes: 0 free, 1 inside the inflation zone only, 2 obstacle (the cell frame of docs/formats.md).
 """
 
 from __future__ import annotations

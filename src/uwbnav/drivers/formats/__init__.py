@@ -1,4 +1,4 @@
-"""Wire formats of the UWB UART bridges (docs/positioning.md–1.3): pure parsers, no I/O.
+"""Wire formats of the UWB UART bridges (docs/hardware.md section 3): pure parsers, no I/O.
 
 Each parser turns bytes or a text line into :class:`WireRange` values keyed by the id the
 firmware prints; the UART driver maps those ids to configured anchors.
