@@ -12,7 +12,7 @@ from uwbnav.bench import AREAS
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
-    p = sub.add_parser("bench", help="run benchmarks and print figures")
+    p = sub.add_parser("bench")
     p.add_argument(
         "areas",
         nargs="*",

@@ -29,7 +29,7 @@ TAG_HEIGHT_RANGE_M = (0.0, 3.0)
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
-    p = sub.add_parser("calibrate", help="per-anchor range offsets from recordings at known points")
+    p = sub.add_parser("calibrate")
     # argparse would read "-1.9,-1.4" as an option; a value shaped like coordinates is a value.
     p._negative_number_matcher = _NEGATIVE  # type: ignore[attr-defined]
     p.add_argument("--anchors", required=True, metavar="A.json", help="anchors.json (CONTRACTS.md)")

@@ -21,7 +21,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
     p = sub.add_parser(
         "demo",
-        help="one simulated trip in the bundled room, printing each spoken instruction",
         description="Walk a simulated person through maps/lab with the real positioning, planning "
         "and guidance code on simulated UWB, IMU and buttons.",
     )

@@ -18,7 +18,7 @@ log = logging.getLogger("uwbnav.locate")
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
-    p = sub.add_parser("locate", help="position fixes from a range log (JSON Lines on stdout)")
+    p = sub.add_parser("locate")
     p.add_argument("--anchors", required=True, metavar="A.json", help="anchors.json (CONTRACTS.md)")
     p.add_argument("ranges", metavar="RANGES.jsonl", help="range or session log")
     p.add_argument("--method", choices=METHODS, default="filter", help="solver (default: filter)")

@@ -12,7 +12,7 @@ from uwbnav.errors import ConfigError, MapError
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
-    p = sub.add_parser("plan", help="plan a route on a map (D* Lite, with clearance)")
+    p = sub.add_parser("plan")
     p.add_argument("map", type=Path, metavar="MAP", help="ROS map YAML, .txt grid or layout.yaml")
     p.add_argument("--start", required=True, metavar="X,Y", help="start position in map metres")
     p.add_argument("--goal", required=True, metavar="NAME|X,Y", help="destination name or position")

@@ -21,7 +21,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
     p = sub.add_parser(
         "replay",
-        help="run a session log through the pipeline",
         description="Run a session log through the daemon's Navigator and print the events.",
     )
     p.add_argument("logs", nargs="+", metavar="SESSION.jsonl", help="session log (rotated parts in order)")

@@ -39,7 +39,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
     p = sub.add_parser(
         "run",
-        help="run the navigation daemon",
         description="Run the daemon: sources, positioning, planning, guidance, speech, session log.",
     )
     p.add_argument(

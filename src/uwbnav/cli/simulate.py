@@ -23,12 +23,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
     p = sub.add_parser(
         "simulate",
-        help="run N seeded simulated trips (or --table2) and summarise them",
         description="Simulated trips with the real daemon code: random start/destination pairs in a "
         "bundled map. Scenario 'static': the room is the map; 'rearranged': the furniture has moved "
         "(half the trials get the new map before the trip, half while walking).",
     )
-    p.add_argument("--scenario", choices=("static", "rearranged"), default="static")
+    p.add_argument(
+        "--scenario",
+        choices=("static", "rearranged"),
+        default="static",
+        help="static: the room is the map; rearranged: the furniture has moved (default static)",
+    )
     p.add_argument("--trials", type=int, default=20, help="number of trips (default 20)")
     p.add_argument("--seed", type=int, default=0, help="batch seed (default 0)")
     p.add_argument(

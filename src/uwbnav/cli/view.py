@@ -20,7 +20,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
     p = sub.add_parser(
         "view",
-        help="watch a recorded session in the status page (play/pause/seek/speed)",
         description="Serve a session log in the read-only status page and print its address.",
     )
     p.add_argument("session", metavar="SESSION.jsonl", help="a session log (or a range log)")
