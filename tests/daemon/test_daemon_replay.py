@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+import select
 import subprocess
 import sys
 from pathlib import Path
@@ -149,3 +151,36 @@ def test_check_fails_when_a_source_gives_nothing(tmp_path):
     )
     assert r.returncode == 1
     assert "FAIL  uwb" in r.stdout
+
+
+def test_check_prints_each_item_as_soon_as_it_is_checked(tmp_path):
+    # Three simulated sources, listened to for 2 s each: the map's line is written (and flushed)
+    # on its own long before the sources are done, not everything at once at the end.
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(
+        f'[map]\npath = "{REPO / "maps/lab/lab.yaml"}"\n[uwb]\nbackend = "sim"\n[imu]\nbackend = "sim"\n'
+        f'[buttons]\nbackend = "sim"\n[speech]\nbackend = "console"\n[daemon]\nstate_dir = "{tmp_path}"\n'
+    )
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}  # as under systemd
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "uwbnav", "check", "--config", str(cfg), "--seconds", "2"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
+    )
+    try:
+        first = b""
+        while not first.endswith(b"\n"):
+            chunk = os.read(proc.stdout.fileno(), 1 << 16)
+            assert chunk, "check ended without a line"
+            first += chunk
+        more_at_once = select.select([proc.stdout], [], [], 0.2)[0]
+        rest, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    first_text = first.decode()
+    assert first_text.startswith("ok    map") and first_text.count("\n") == 1, first_text + err.decode()
+    assert not more_at_once  # the uwb source was still being listened to
+    assert [ln.split()[1] for ln in rest.decode().splitlines()][:3] == ["uwb", "imu", "buttons"]
+    assert proc.returncode == 0, err.decode()

@@ -3,7 +3,8 @@
 Opens each source the config names and listens for ``--seconds`` (ranges per anchor, headings
 and their calibration, button events), identifies chips where the driver can (BNO055 chip id and
 self-test, DW1000 DEV_ID over SPI), checks the speech player and the state/log directories, and
-prints one line per item. Exit 0 only if every item is ok; 1 otherwise (2 for a bad config).
+prints one line per item as soon as that item is checked (a slow or silent device shows
+where the check is). Exit 0 only if every item is ok; 1 otherwise (2 for a bad config).
 Run it on the Pi before enabling the service, and whenever something seems wrong.
 """
 
@@ -19,6 +20,7 @@ import shutil
 import sys
 import time
 from collections import Counter
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -28,10 +30,22 @@ from uwbnav.records import ButtonEvent, Heading, Range
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
-    p = sub.add_parser("check", help="probe each configured device and report what it finds")
-    p.add_argument("--config", default=os.environ.get("UWBNAV_CONFIG", DEFAULT_CONFIG_PATH))
-    p.add_argument("--seconds", type=float, default=3.0, help="how long to listen to each source")
-    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p = sub.add_parser("check")
+    p.add_argument(
+        "--config",
+        default=os.environ.get("UWBNAV_CONFIG", DEFAULT_CONFIG_PATH),
+        help=f"the daemon config whose devices to probe (default: $UWBNAV_CONFIG or {DEFAULT_CONFIG_PATH})",
+    )
+    p.add_argument(
+        "--seconds",
+        type=float,
+        default=3.0,
+        metavar="S",
+        help="how long to listen to each source, 0.1 .. 600 (default 3)",
+    )
+    p.add_argument(
+        "--json", action="store_true", help="one JSON object on stdout at the end instead of a line per item"
+    )
     p.set_defaults(func=run)
 
 
@@ -224,31 +238,42 @@ def check_dirs(cfg: Config) -> list[dict[str, Any]]:
     return out
 
 
-def run(args: argparse.Namespace) -> int:
-    """Probe everything; exit 0 only if all is well."""
-    from uwbnav.cli.checks import in_range
+def probe_all(cfg: Config, seconds: float) -> Iterator[dict[str, Any]]:
+    """Every item, each yielded as soon as it has been checked (a source takes ``seconds``)."""
     from uwbnav.daemon import wiring
 
-    in_range("--seconds", args.seconds, 0.1, 600.0, "s")
-    cfg = load_config(args.config)
-    items = []
     map_item, _navmap, anchors = check_map(cfg)
-    items.append(map_item)
-    items += check_calibration(cfg, anchors)
-    items += check_chips(cfg)
+    yield map_item
+    yield from check_calibration(cfg, anchors)
+    yield from check_chips(cfg)
     for section in ("uwb", "imu", "buttons"):
         factory = wiring._factory(cfg, section)
         if factory is None:
-            items.append(_item(section, True, "none configured"))
+            yield _item(section, True, "none configured")
             continue
-        items.append(check_source(cfg, section, factory, anchors, args.seconds))
-    items.append(check_speech(cfg))
-    items += check_dirs(cfg)
+        yield check_source(cfg, section, factory, anchors, seconds)
+    yield check_speech(cfg)
+    yield from check_dirs(cfg)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Probe everything, printing each item's line as soon as it is known; exit 0 only if all is well."""
+    from uwbnav.cli.checks import in_range
+
+    in_range("--seconds", args.seconds, 0.1, 600.0, "s")
+    cfg = load_config(args.config)
+    if not args.json:
+        print(
+            f"checking {cfg.path} (listening {args.seconds:g} s to each source)", file=sys.stderr, flush=True
+        )
+    items = []
+    for i in probe_all(cfg, args.seconds):
+        items.append(i)
+        if not args.json:
+            print(f"{'ok  ' if i['ok'] else 'FAIL'}  {i['item']:<9} {i['detail']}", flush=True)
     all_ok = all(i["ok"] for i in items)
     if args.json:
         print(json.dumps({"ok": all_ok, "items": items}, ensure_ascii=False, default=str))
     else:
-        for i in items:
-            print(f"{'ok  ' if i['ok'] else 'FAIL'}  {i['item']:<9} {i['detail']}")
         print("all ok" if all_ok else "problems found", file=sys.stderr)
     return 0 if all_ok else 1
