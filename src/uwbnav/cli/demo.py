@@ -12,6 +12,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from uwbnav.cli.maps import MAP_HELP
+
 #: A trip that shows the whole protocol: a turn on the spot ended by the chime, the walk off, a
 #: corner taken walking, the arrival. Not every seed arrives (docs/simulation.md has the rates).
 DEMO_SEED = 5
@@ -25,7 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "and guidance code on simulated UWB, IMU and buttons.",
     )
     p.add_argument("--seed", type=int, default=DEMO_SEED, help=f"which trip (default {DEMO_SEED})")
-    p.add_argument("--map", default="lab", metavar="NAME|PATH", help="bundled map name or a map YAML")
+    p.add_argument("--map", default="lab", metavar="MAP", help=f"{MAP_HELP} (default lab)")
     p.add_argument("--speak", action="store_true", help="also say the instructions aloud (espeak-ng + aplay)")
     p.add_argument("--plot", metavar="PNG", help="also draw the trip to this PNG")
     p.set_defaults(func=run)
@@ -34,7 +36,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Simulate the trip and print it; exit 1 if the trip failed."""
     from uwbnav.cli import checks
-    from uwbnav.cli.simulate import _map_path
+    from uwbnav.cli.maps import resolve_map
     from uwbnav.sim.trial import TrialSpec, run_trial
 
     checks.seed("--seed", args.seed)
@@ -42,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
         checks.output_dir("--plot", Path(args.plot).parent)  # plot_trial creates missing folders
         if Path(args.plot).is_dir():
             checks.output_file("--plot", args.plot)
-    map_path = _map_path(args.map)
+    map_path = str(resolve_map(args.map))
     result = run_trial(TrialSpec(args.seed, map_path))
     print(
         f"Simulated trip in {map_path} (seed {args.seed}): from ({result.start_xy[0]:.2f}, "

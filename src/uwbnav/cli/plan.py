@@ -7,13 +7,14 @@ import json
 from pathlib import Path
 
 from uwbnav.cli import checks
+from uwbnav.cli.maps import MAP_HELP, resolve_map
 from uwbnav.errors import ConfigError, MapError
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
     p = sub.add_parser("plan")
-    p.add_argument("map", type=Path, metavar="MAP", help="ROS map YAML, .txt grid or layout.yaml")
+    p.add_argument("map", metavar="MAP", help=MAP_HELP)
     p.add_argument("--start", required=True, metavar="X,Y", help="start position in map metres")
     p.add_argument("--goal", required=True, metavar="NAME|X,Y", help="destination name or position")
     p.add_argument("--png", type=Path, metavar="OUT", help="draw map, inflation, path and waypoints")
@@ -40,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
         checks.output_file("--png", args.png)
     if args.body_radius is not None:
         checks.in_range("--body-radius", args.body_radius, 0.0, 1.0, "m")
-    nav = load_map(args.map)
+    nav = load_map(resolve_map(args.map, ""))
     start = parse_xy(args.start, "start")
     try:
         goal = parse_xy(args.goal, "goal")

@@ -8,7 +8,8 @@ import sys
 from pathlib import Path
 
 from uwbnav.cli import checks
-from uwbnav.errors import ConfigError, MapError
+from uwbnav.cli.maps import MAP_HELP, resolve_map
+from uwbnav.errors import ConfigError
 
 #: Trials in one batch: each is a whole simulated trip (~0.2 s of CPU) and keeps its result,
 #: so 100 000 is hours of work and a few hundred MB; more is a typo.
@@ -35,9 +36,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--trials", type=int, default=20, help="number of trips (default 20)")
     p.add_argument("--seed", type=int, default=0, help="batch seed (default 0)")
-    p.add_argument(
-        "--map", default="lab", metavar="NAME|PATH", help="bundled map name or a map YAML (default lab)"
-    )
+    p.add_argument("--map", default="lab", metavar="MAP", help=f"{MAP_HELP} (default lab)")
     p.add_argument(
         "--config", metavar="PATH", help="daemon config whose tunables to use (default examples/sim.toml)"
     )
@@ -62,21 +61,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _map_path(arg: str) -> str:
-    from uwbnav.sim.trial import bundled_map
-
-    p = Path(arg)
-    if p.suffix in (".yaml", ".yml"):
-        if not p.is_file():
-            raise MapError(f"{p}: no such map file")
-        return str(p)
-    return str(bundled_map(arg))
-
-
 def run(args: argparse.Namespace) -> int:
     """Run the batch (or Table II) and print the summary."""
     checks.seed("--seed", args.seed)
-    map_path = _map_path(args.map)
+    map_path = str(resolve_map(args.map))
     if args.config and not Path(args.config).is_file():
         raise ConfigError(f"{args.config}: no such config file")
     if args.table2:
@@ -143,7 +131,7 @@ def _plots(args: argparse.Namespace, summary) -> list[str]:
     from uwbnav.sim.plot import plot_trial
     from uwbnav.sim.trial import run_trial
 
-    specs = trial_specs(args.scenario, args.trials, args.seed, _map_path(args.map), args.config)
+    specs = trial_specs(args.scenario, args.trials, args.seed, str(resolve_map(args.map)), args.config)
     chosen = set(range(min(args.plot_count, len(specs))))
     chosen |= {i for i, r in enumerate(summary.results) if not r.success}
     out = []

@@ -78,6 +78,52 @@ def sidecar_path(map_path: Path) -> Path:
     return map_path.with_name(map_path.name.split(".")[0] + SIDECAR_SUFFIX)
 
 
+def map_in_folder(folder: str | Path) -> Path | None:
+    """The map file of a map folder (``maps/lab`` → ``maps/lab/lab.yaml``), or None.
+
+    ``<folder name>.yaml`` first, then the one other map YAML (not the ``.nav.yaml`` sidecar),
+    then ``layout.yaml`` (a layout is a map too).
+    """
+    d = Path(folder)
+    if not d.is_dir():
+        return None
+    own = d / f"{d.name}.yaml"
+    if own.is_file():
+        return own
+    ymls = [
+        y for y in sorted(d.glob("*.yaml")) if y.name != "layout.yaml" and not y.name.endswith(SIDECAR_SUFFIX)
+    ]
+    if ymls:
+        return ymls[0]
+    layout = d / "layout.yaml"
+    return layout if layout.is_file() else None
+
+
+def bundled_maps_dir() -> Path | None:
+    """The ``maps/`` folder shipped beside the source (``maps/lab``, ``maps/clinic``), or None."""
+    for parent in Path(__file__).resolve().parents:
+        d = parent / "maps"
+        if d.is_dir() and any(map_in_folder(sub) for sub in d.iterdir()):
+            return d
+    return None
+
+
+def bundled_map_names() -> list[str]:
+    """Names of the bundled maps (``lab``, ``clinic``), sorted; empty when none ship here."""
+    d = bundled_maps_dir()
+    return [] if d is None else sorted(sub.name for sub in d.iterdir() if map_in_folder(sub))
+
+
+def bundled_map(name: str = "lab") -> Path:
+    """The map file of a bundled map (``maps/<name>/``). :raises MapError: naming the known ones."""
+    d = bundled_maps_dir()
+    found = map_in_folder(d / name) if d is not None and name and "/" not in name else None
+    if found is None:
+        known = ", ".join(bundled_map_names()) or "none here"
+        raise MapError(f"no bundled map {name!r} (bundled: {known})")
+    return found
+
+
 def load_map(path: str | Path) -> NavMap:
     """Load a map: ROS YAML (+ PGM/PNG), a ``.txt`` grid, or a ``layout.yaml``; with its sidecar."""
     p = Path(path)

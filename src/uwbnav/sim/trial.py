@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from uwbnav.planning.mapfile import bundled_map  # noqa: F401  (re-exported: sim and bench name maps by it)
 from uwbnav.records import Fix, Route, Say, Status
 from uwbnav.sim.collision import Occupancy
 from uwbnav.sim.person import person
@@ -203,27 +204,6 @@ def default_sim_config() -> Path | None:
         if cand.is_file():
             return cand
     return None
-
-
-def bundled_map(name: str = "lab") -> Path:
-    """The YAML of a bundled map (``maps/<name>/``)."""
-    from uwbnav.errors import MapError
-
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        d = parent / "maps" / name
-        if d.is_dir():
-            if (d / f"{name}.yaml").is_file():
-                return d / f"{name}.yaml"
-            # The map YAML, not its layout source or its destinations/anchors sidecar.
-            ymls = [
-                y
-                for y in sorted(d.glob("*.yaml"))
-                if y.name != "layout.yaml" and not y.name.endswith(".nav.yaml")
-            ]
-            if ymls:
-                return ymls[0]
-    raise MapError(f"no bundled map {name!r} (looked for maps/{name}/*.yaml above {here.parent})")
 
 
 def build_daemon(cfg: Any) -> Any:
