@@ -234,7 +234,7 @@ def test_map_yaml_too_large_is_refused(tmp_path):
         load_map(p)
 
 
-def test_replay_warns_once_when_the_map_changed_since_the_run(tmp_path, capsys):
+def test_replay_refuses_a_changed_map_and_warns_once_when_allowed(tmp_path, capsys):
     from uwbnav.daemon.config import load_config
     from uwbnav.daemon.wiring import session_header
 
@@ -249,6 +249,9 @@ def test_replay_warns_once_when_the_map_changed_since_the_run(tmp_path, capsys):
     head["map_sha256"] = "0" * 64
     log.write_text(json.dumps(head) + "\n" + json.dumps(head | {"part": 1}) + "\n" + same.read_text())
     rc, _out, err = _cli(capsys, "replay", str(log), "--config", str(SIM))
+    assert rc == 2 and "is not the one the session was recorded with" in err and "--allow-changed" in err
+    assert len(err.strip().splitlines()) == 1
+    rc, _out, err = _cli(capsys, "replay", str(log), "--config", str(SIM), "--allow-changed")
     assert rc == 0
     hits = [x for x in err.splitlines() if "map changed since this session was recorded" in x]
     assert len(hits) == 1 and "s.jsonl:1" in hits[0]

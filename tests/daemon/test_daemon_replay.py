@@ -184,3 +184,98 @@ def test_check_prints_each_item_as_soon_as_it_is_checked(tmp_path):
     assert not more_at_once  # the uwb source was still being listened to
     assert [ln.split()[1] for ln in rest.decode().splitlines()][:3] == ["uwb", "imu", "buttons"]
     assert proc.returncode == 0, err.decode()
+
+
+# ---------------------------------------------------------------- the files the header recorded
+
+
+def _recorded_session(tmp_path, config_text=None, header_config=None):
+    """A config in tmp_path and a session log whose header is the daemon's for it."""
+    from uwbnav.daemon.config import load_config
+    from uwbnav.daemon.wiring import session_header
+
+    cfg = tmp_path / "cfg" / "helmet.toml"
+    cfg.parent.mkdir(exist_ok=True)
+    cfg.write_text(config_text or f'[map]\npath = "{REPO / "maps/lab/lab.yaml"}"\n')
+    head = {"t": 0.0, "type": "session", "part": 0, **session_header(load_config(cfg))}
+    if header_config is not None:
+        head["config"] = header_config
+    ranges = [{"t": 0.1 * i, "anchor": a, "range_m": 3.0} for i in range(1, 20) for a in ("A1", "A2", "A3")]
+    return _log(tmp_path, [head, *ranges]), cfg
+
+
+def _replay_cli(capsys, *argv):
+    rc = main(["replay", *argv])
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+def test_replay_takes_the_config_from_the_session_header(tmp_path, capsys):
+    log, cfg = _recorded_session(tmp_path)
+    rc, out, err = _replay_cli(capsys, str(log), "--json")
+    assert rc == 0, err
+    assert f"config {cfg}" in err and "lab.yaml" in err
+    assert all(json.loads(x)["type"] for x in out.splitlines())
+
+
+def test_the_daemon_records_an_absolute_config_path(tmp_path, monkeypatch):
+    from uwbnav.daemon.config import load_config
+    from uwbnav.daemon.wiring import session_header
+
+    _log_path, cfg = _recorded_session(tmp_path)
+    monkeypatch.chdir(cfg.parent)
+    head = session_header(load_config(cfg.name))
+    assert head["config"] == str(cfg) and Path(head["map"]).is_absolute()
+
+
+def test_a_relative_recorded_config_is_found_beside_the_log(tmp_path, capsys):
+    log, cfg = _recorded_session(tmp_path, header_config="cfg/helmet.toml")
+    rc, _out, err = _replay_cli(capsys, str(log))  # the cwd is elsewhere: found from the log's folder
+    assert rc == 0, err
+    log2, _ = _recorded_session(tmp_path, header_config="/on/the/pi/helmet.toml")
+    (tmp_path / "helmet.toml").write_text(cfg.read_text())  # copied next to the log
+    rc, _out, err = _replay_cli(capsys, str(log2))
+    assert rc == 0, err
+    assert f"config {tmp_path / 'helmet.toml'}" in err
+
+
+def test_a_missing_recorded_config_is_one_line_exit_2(tmp_path, capsys):
+    log, cfg = _recorded_session(tmp_path)
+    cfg.unlink()
+    rc, _out, err = _replay_cli(capsys, str(log))
+    assert rc == 2 and len(err.strip().splitlines()) == 1
+    assert str(cfg) in err and "is not there" in err and "--config PATH" in err
+
+
+def test_a_range_log_without_config_is_one_line_exit_2(tmp_path, capsys):
+    p = _log(tmp_path, [{"t": 0.1, "anchor": "A1", "range_m": 1.0}])
+    rc, _out, err = _replay_cli(capsys, str(p))
+    assert rc == 2 and "no session header" in err and "--config PATH" in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_a_changed_config_is_refused_unless_allowed_and_verify_fails_on_it(tmp_path, capsys):
+    log, cfg = _recorded_session(tmp_path)
+    cfg.write_text(cfg.read_text() + "# edited since the run\n")
+    for extra in ([], ["--verify"]):
+        rc, _out, err = _replay_cli(capsys, str(log), *extra)
+        assert rc == 2 and "is not the one the session was recorded with" in err, err
+        assert "--allow-changed" in err and len(err.strip().splitlines()) == 1
+    other = tmp_path / "other.toml"
+    other.write_text(f'[map]\npath = "{REPO / "maps/lab/lab.yaml"}"\n[daemon]\nlang = "vi"\n')
+    rc, _out, err = _replay_cli(capsys, str(log), "--config", str(other), "--verify")
+    assert rc == 2 and str(other) in err  # a flag's config is checked the same way
+    rc, _out, err = _replay_cli(capsys, str(log), "--verify", "--allow-changed")
+    assert rc == 0, err
+    assert "recorded with a different config" in err  # still said, once
+
+
+def test_a_map_flag_overrides_the_config_map_and_is_checked(tmp_path, capsys):
+    log, _cfg = _recorded_session(tmp_path)
+    rc, _out, err = _replay_cli(capsys, str(log), "--map", "lab")  # the same map, named
+    assert rc == 0, err
+    rc, _out, err = _replay_cli(capsys, str(log), "--map", "clinic")
+    assert rc == 2 and "clinic.yaml is not the one the session was recorded with" in err
+    rc, _out, err = _replay_cli(capsys, str(log), "--map", "clinic", "--allow-changed")
+    assert rc == 0, err
+    assert "the map changed since this session was recorded" in err

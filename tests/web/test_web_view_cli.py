@@ -174,3 +174,77 @@ def test_view_config_errors_are_exit_2_naming_the_file(tmp_path):
     assert r.returncode == 2 and "nowhere.yaml" in r.stderr and "Traceback" not in r.stderr
     r = _view(str(s), "--config", str(bad), "--map", str(tmp_path / "m.yaml"))
     assert r.returncode == 2 and "not allowed with" in r.stderr
+
+
+# ---------------------------------------------------------------- the files the header recorded
+
+
+def _recorded(tmp_path, **header_changes):
+    from pathlib import Path
+
+    from uwbnav.daemon.config import load_config
+    from uwbnav.daemon.wiring import session_header
+
+    lab = Path(__file__).resolve().parents[2] / "maps" / "lab" / "lab.yaml"
+    cfg = tmp_path / "helmet.toml"
+    cfg.write_text(f'[map]\npath = "{lab}"\n[imu]\nheading_offset_deg = 7.5\n')
+    head = {"t": 0.0, "type": "session", "part": 0, **session_header(load_config(cfg))}
+    head.update(header_changes)
+    head = {k: v for k, v in head.items() if v is not None}
+    s = tmp_path / "s.jsonl"
+    write_session(s, [head, *walk_records(duration_s=1.0)])
+    return s, cfg, lab
+
+
+def _drawn(session, **flags):
+    import argparse
+
+    from uwbnav.cli.view import drawn_files
+
+    warnings: list[str] = []
+    ns = argparse.Namespace(session=session, map=None, config=None, allow_changed=False)
+    for k, v in flags.items():
+        setattr(ns, k, v)
+    return drawn_files(ns, warnings.append), warnings
+
+
+def test_view_draws_what_the_session_header_recorded(tmp_path):
+    s, cfg, lab = _recorded(tmp_path)
+    assert _drawn(s) == ((None, cfg), [])  # the config: its map, heading offset and body radius
+    payload, desc = load_map_info(None, cfg)
+    assert desc == str(lab) and payload["heading_offset_deg"] == 7.5
+    s, _cfg, lab = _recorded(tmp_path, config=None)  # a header naming only the map
+    assert _drawn(s) == ((lab, None), [])
+
+
+def test_view_of_a_range_log_says_there_is_no_floor_plan(tmp_path):
+    s = tmp_path / "r.jsonl"
+    write_session(s, walk_records(duration_s=1.0))
+    (files, warnings) = _drawn(s)
+    assert files == (None, None) and "no session header" in warnings[0] and "--map" in warnings[0]
+
+
+def test_view_map_flag_takes_a_bundled_name(tmp_path):
+    s, _cfg, lab = _recorded(tmp_path)
+    (files, warnings) = _drawn(s, map="lab")
+    assert files == (lab, None) and warnings == []
+
+
+def test_view_missing_or_changed_recorded_files_are_exit_2(tmp_path):
+    import pytest
+
+    from uwbnav.errors import MapError
+
+    s, cfg, _lab = _recorded(tmp_path)
+    cfg.unlink()
+    r = _view(str(s), "--port", "0")
+    assert r.returncode == 2 and str(cfg) in r.stderr and "is not there" in r.stderr
+    assert "--config PATH or --map MAP" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    s, cfg, _lab = _recorded(tmp_path, map_sha256="0" * 64)
+    r = _view(str(s), "--port", "0")
+    assert r.returncode == 2 and "lab.yaml is not the one the session was recorded with" in r.stderr
+    assert "--allow-changed" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    with pytest.raises(MapError):
+        _drawn(s, map="lab")  # a flag's map is checked the same way
+    (files, warnings) = _drawn(s, allow_changed=True)
+    assert files == (None, cfg) and "used anyway (--allow-changed)" in warnings[0]

@@ -2,6 +2,11 @@
 
 The page (the same one the daemon serves live) plays the session with play/pause/seek/speed.
 Loopback only unless ``--allow-remote`` with a token (``--token`` or ``$UWBNAV_STATUS_TOKEN``).
+
+The floor plan is the one the session was recorded with: the header's config (its map, heading
+offset and body radius), or ``--config`` / ``--map``; a file that is missing or differs from the
+recorded one is exit 2 (``--allow-changed`` draws a changed one anyway). See
+:mod:`uwbnav.cli.recorded`.
 """
 
 from __future__ import annotations
@@ -10,8 +15,10 @@ import argparse
 import asyncio
 import os
 import sys
+from pathlib import Path
 
-from uwbnav.web.replay import load_map_info, load_session, serve_session
+from uwbnav.cli.maps import MAP_HELP
+from uwbnav.cli.recorded import ALLOW_CHANGED_HELP
 
 DEFAULT_PORT = 8766  # next to the daemon's page, so both can run on one machine
 
@@ -24,8 +31,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("session", metavar="SESSION.jsonl", help="a session log (or a range log)")
     src = p.add_mutually_exclusive_group()
-    src.add_argument("--map", metavar="MAP.yaml", help="draw this map (floor plan, anchors, destinations)")
-    src.add_argument("--config", metavar="PATH", help="draw the map of this daemon config")
+    src.add_argument(
+        "--map",
+        metavar="MAP",
+        help=f"draw this map (floor plan, anchors, destinations): {MAP_HELP}; default: the recorded one",
+    )
+    src.add_argument(
+        "--config", metavar="PATH", help="draw the map of this daemon config; default: the recorded one"
+    )
+    p.add_argument("--allow-changed", action="store_true", help=ALLOW_CHANGED_HELP)
     p.add_argument("--host", default="127.0.0.1", help="listen address (default 127.0.0.1)")
     p.add_argument(
         "--port", type=int, default=DEFAULT_PORT, help=f"TCP port, 0 = any free (default {DEFAULT_PORT})"
@@ -46,10 +60,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"uwbnav view: warning: {msg}", file=sys.stderr)
 
     from uwbnav.cli.checks import in_range
+    from uwbnav.web.replay import load_map_info, load_session, serve_session
 
     in_range("--port", args.port, 0, 65535)
     records = load_session(args.session, warn=warn)
-    map_info, map_desc = load_map_info(args.map, args.config)
+    map_path, config_path = drawn_files(args, warn)
+    map_info, map_desc = load_map_info(map_path, config_path)
 
     def ready(server) -> None:
         t0, t1 = records[0]["t"], records[-1]["t"]
@@ -71,3 +87,41 @@ def run(args: argparse.Namespace) -> int:
         )
     )
     return 0
+
+
+def drawn_files(args: argparse.Namespace, warn) -> tuple[Path | None, Path | None]:
+    """``(map, config)`` to draw (at most one set): the flags', else the session header's, checked."""
+    from uwbnav.cli.maps import resolve_map
+    from uwbnav.cli.recorded import check_same, map_sha256, read_header, recorded_path
+    from uwbnav.daemon.config import load_config
+
+    header = read_header(args.session)
+    allow = args.allow_changed
+    if args.map:
+        map_path = resolve_map(args.map)
+        check_same(
+            header, "map", map_path, map_sha256(map_path), args.session, allow_changed=allow, warn=warn
+        )
+        return map_path, None
+    config = (
+        Path(args.config)
+        if args.config
+        else recorded_path(header, "config", args.session, "--config PATH or --map MAP")
+    )
+    if config is not None:
+        cfg = load_config(config)
+        check_same(header, "config", config, cfg.raw_sha256, args.session, allow_changed=allow, warn=warn)
+        mp = cfg.map.path
+        check_same(header, "map", mp, map_sha256(mp), args.session, allow_changed=allow, warn=warn)
+        return None, config
+    map_path = recorded_path(header, "map", args.session, "--map MAP")
+    if map_path is not None:
+        check_same(
+            header, "map", map_path, map_sha256(map_path), args.session, allow_changed=allow, warn=warn
+        )
+        return map_path, None
+    if header is None:
+        warn(
+            f"{args.session}: no session header (a range log?), so no floor plan; give --map MAP to draw one"
+        )
+    return None, None

@@ -359,13 +359,14 @@ def session_header(cfg: Config, navmap: Any = None) -> dict[str, Any]:
     """What the first line of each session-log part says about this run.
 
     ``map_sha256`` is the hash of the map's files as loaded (the same hash the ``map`` reload
-    lines carry), so ``uwbnav replay`` can tell when the map changed since the run.
+    lines carry), so ``uwbnav replay`` can tell when the map changed since the run. Paths are
+    absolute: ``view`` and ``replay`` find the files from any folder.
     """
     from uwbnav.daemon.mapwatch import content_hash, map_files
 
     return {
         "version": __version__,
-        "config": str(cfg.path),
+        "config": str(Path(cfg.path).absolute()),
         "config_sha256": cfg.raw_sha256,
         "map": str(cfg.map.path),
         "map_sha256": content_hash(map_files(Path(cfg.map.path), navmap)),
