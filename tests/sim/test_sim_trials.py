@@ -166,6 +166,37 @@ def test_cli_demo_prints_instructions() -> None:
     assert any(" s  (" in ln for ln in lines[1:])
 
 
+def test_demo_shows_the_route_distance_as_the_voice_says_it(capsys) -> None:
+    import re
+
+    from uwbnav.cli.main import main
+
+    main(["demo", "--seed", "0"])  # seed 0 says "Going to the door, N metres."
+    lines = capsys.readouterr().out.splitlines()
+    shown = re.search(r'route: "([\d.]+) metres" as spoken \(([\d.]+) m planned', lines[1])
+    assert shown, lines[1]
+    spoken = [re.search(r"Going to .*, ([\d.]+) metres\.", ln) for ln in lines]
+    spoken = [m.group(1) for m in spoken if m]
+    assert spoken and spoken[0] == shown.group(1)
+    assert lines[2].startswith("  shortest walk from the true start")
+
+
+def test_route_lines_round_like_speech() -> None:
+    from types import SimpleNamespace
+
+    from uwbnav.cli.demo import route_lines
+    from uwbnav.guidance import spoken_distance_m
+    from uwbnav.guidance.catalog import format_number
+
+    def shown(length_m: float) -> str:
+        r = SimpleNamespace(optimal_m=1.0, routes=[SimpleNamespace(length_m=length_m)])
+        return route_lines(r)[0].split('"')[1]
+
+    for x in (0.2, 1.3, 2.74, 2.76, 3.4, 4.57, 12.5):  # the guide's own rounding, whatever it is
+        assert shown(x) == f"{format_number(spoken_distance_m(x))} metres"
+    assert route_lines(SimpleNamespace(optimal_m=1.0, routes=[]))[0] == "route: none planned"
+
+
 def test_during_trial_starting_next_to_moved_furniture_learns_of_it_as_the_trip_starts() -> None:
     # trial 1000078 starts within the notice distance of a cell the rearrangement changed: no
     # change made once the walker sets off could come in time, so the map file is written while

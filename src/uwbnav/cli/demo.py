@@ -48,9 +48,10 @@ def run(args: argparse.Namespace) -> int:
     result = run_trial(TrialSpec(args.seed, map_path))
     print(
         f"Simulated trip in {map_path} (seed {args.seed}): from ({result.start_xy[0]:.2f}, "
-        f"{result.start_xy[1]:.2f}) to {result.destination} ({result.goal_xy[0]:.2f}, {result.goal_xy[1]:.2f}),"
-        f" optimal path {result.optimal_m:.1f} m"
+        f"{result.start_xy[1]:.2f}) to {result.destination} ({result.goal_xy[0]:.2f}, {result.goal_xy[1]:.2f})"
     )
+    for line in route_lines(result):
+        print(f"  {line}")
     for s in result.says:
         print(f"  {s.t:6.1f} s  ({s.true_xy[0]:.2f}, {s.true_xy[1]:.2f})  {s.text}")
     print(
@@ -66,6 +67,29 @@ def run(args: argparse.Namespace) -> int:
 
         _speak([Say(s.t, s.command, s.text) for s in result.says])
     return 0 if result.success else 1
+
+
+def route_lines(result) -> list[str]:
+    """The trip's distances, shown as the voice says them.
+
+    The voice says the length of the daemon's first route (planned from its first fix, around
+    the inflated furniture) rounded the way :func:`uwbnav.guidance.spoken_distance_m` rounds it;
+    the shortest walk into the arrival circle from the true start (what the path ratio divides
+    by) is another, shorter figure, so it is named as such.
+    """
+    from uwbnav.guidance import spoken_distance_m
+    from uwbnav.guidance.catalog import format_number
+
+    shortest = f"shortest walk from the true start into the arrival circle: {result.optimal_m:.1f} m"
+    if not result.routes:
+        return ["route: none planned", shortest]
+    planned = result.routes[0].length_m
+    said = format_number(spoken_distance_m(planned))
+    return [
+        f'route: "{said} metres" as spoken ({planned:.2f} m planned from the first fix; speech says '
+        "half metres below 3 m, whole metres above)",
+        shortest,
+    ]
 
 
 def _speak(says: list) -> None:
