@@ -17,8 +17,10 @@ if [ "$(id -u)" != "0" ]; then echo "run as root: sudo $0" >&2; exit 1; fi
 echo "== packages"
 export DEBIAN_FRONTEND=noninteractive
 apt-get update -qq
-# numpy/scipy/matplotlib/gpiozero/lgpio/serial/smbus2/spidev come from apt (PEP 668: the venv
-# sees them through --system-site-packages); espeak-ng + alsa-utils speak; i2c-tools to debug.
+# lgpio and spidev come from apt (they match the OS; the venv sees them through
+# --system-site-packages, PEP 668); the other Python packages from apt are a fallback: the venv
+# installs the versions pinned in constraints.txt (the ones the tests run on) over them.
+# espeak-ng + alsa-utils speak; i2c-tools to debug.
 apt-get install -y -qq --no-install-recommends \
   python3-venv python3-numpy python3-scipy python3-matplotlib python3-yaml python3-aiohttp \
   python3-gpiozero python3-lgpio python3-serial python3-smbus2 python3-spidev \
@@ -57,7 +59,7 @@ mkdir -p "$PREFIX"
 rsync -a --delete --exclude .git --exclude .venv --exclude '__pycache__' "$SRC/" "$PREFIX/src/"
 [ -x "$PREFIX/venv/bin/python" ] || python3 -m venv --system-site-packages "$PREFIX/venv"
 "$PREFIX/venv/bin/python" -m pip install -q --upgrade pip
-"$PREFIX/venv/bin/python" -m pip install -q "$PREFIX/src"
+"$PREFIX/venv/bin/python" -m pip install -q -c "$PREFIX/src/constraints.txt" "$PREFIX/src"
 
 echo "== config in $CONF_DIR"
 mkdir -p "$CONF_DIR"
