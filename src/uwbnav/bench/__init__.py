@@ -3,4 +3,4 @@
 Figures are printed, never asserted in tests: CI machines are noisy.
 """
 
-AREAS = ("planning", "positioning", "sim", "web")
+AREAS = ("planning", "positioning", "sim", "web", "startup")
