@@ -3,7 +3,7 @@
 Runs a session log (or a plain range log) through the same Navigator the daemon builds from its
 config, as fast as possible and deterministically, and prints what it produces. Rotated parts of
 one session are given in order. With ``--json`` every event is one JSON line; spoken ones are
-exactly ``{"t", "type": "say", "command", "text"}`` (CONTRACTS.md). ``--verify`` also compares the
+exactly ``{"t", "type": "say", "command", "text"}``. ``--verify`` also compares the
 spoken instructions with the ones the log recorded and exits 1 if they differ.
 
 The config (and its map) default to the ones the session header recorded; ``--config`` and
