@@ -12,6 +12,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from uwbnav.cli.maps import MAP_HELP
+
 #: A trip that shows the whole protocol: a turn on the spot ended by the chime, the walk off, a
 #: corner taken walking, the arrival. Not every seed arrives (docs/simulation.md has the rates).
 DEMO_SEED = 5
@@ -21,12 +23,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register the sub-command."""
     p = sub.add_parser(
         "demo",
-        help="one simulated trip in the bundled room, printing each spoken instruction",
         description="Walk a simulated person through maps/lab with the real positioning, planning "
         "and guidance code on simulated UWB, IMU and buttons.",
     )
     p.add_argument("--seed", type=int, default=DEMO_SEED, help=f"which trip (default {DEMO_SEED})")
-    p.add_argument("--map", default="lab", metavar="NAME|PATH", help="bundled map name or a map YAML")
+    p.add_argument("--map", default="lab", metavar="MAP", help=f"{MAP_HELP} (default lab)")
     p.add_argument("--speak", action="store_true", help="also say the instructions aloud (espeak-ng + aplay)")
     p.add_argument("--plot", metavar="PNG", help="also draw the trip to this PNG")
     p.set_defaults(func=run)
@@ -35,7 +36,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Simulate the trip and print it; exit 1 if the trip failed."""
     from uwbnav.cli import checks
-    from uwbnav.cli.simulate import _map_path
+    from uwbnav.cli.maps import resolve_map
     from uwbnav.sim.trial import TrialSpec, run_trial
 
     checks.seed("--seed", args.seed)
@@ -43,13 +44,14 @@ def run(args: argparse.Namespace) -> int:
         checks.output_dir("--plot", Path(args.plot).parent)  # plot_trial creates missing folders
         if Path(args.plot).is_dir():
             checks.output_file("--plot", args.plot)
-    map_path = _map_path(args.map)
+    map_path = str(resolve_map(args.map))
     result = run_trial(TrialSpec(args.seed, map_path))
     print(
         f"Simulated trip in {map_path} (seed {args.seed}): from ({result.start_xy[0]:.2f}, "
-        f"{result.start_xy[1]:.2f}) to {result.destination} ({result.goal_xy[0]:.2f}, {result.goal_xy[1]:.2f}),"
-        f" optimal path {result.optimal_m:.1f} m"
+        f"{result.start_xy[1]:.2f}) to {result.destination} ({result.goal_xy[0]:.2f}, {result.goal_xy[1]:.2f})"
     )
+    for line in route_lines(result):
+        print(f"  {line}")
     for s in result.says:
         print(f"  {s.t:6.1f} s  ({s.true_xy[0]:.2f}, {s.true_xy[1]:.2f})  {s.text}")
     print(
@@ -65,6 +67,29 @@ def run(args: argparse.Namespace) -> int:
 
         _speak([Say(s.t, s.command, s.text) for s in result.says])
     return 0 if result.success else 1
+
+
+def route_lines(result) -> list[str]:
+    """The trip's distances, shown as the voice says them.
+
+    The voice says the length of the daemon's first route (planned from its first fix, around
+    the inflated furniture) rounded the way :func:`uwbnav.guidance.spoken_distance_m` rounds it;
+    the shortest walk into the arrival circle from the true start (what the path ratio divides
+    by) is another, shorter figure, so it is named as such.
+    """
+    from uwbnav.guidance import spoken_distance_m
+    from uwbnav.guidance.catalog import format_number
+
+    shortest = f"shortest walk from the true start into the arrival circle: {result.optimal_m:.1f} m"
+    if not result.routes:
+        return ["route: none planned", shortest]
+    planned = result.routes[0].length_m
+    said = format_number(spoken_distance_m(planned))
+    return [
+        f'route: "{said} metres" as spoken ({planned:.2f} m planned from the first fix; speech says '
+        "half metres below 3 m, whole metres above)",
+        shortest,
+    ]
 
 
 def _speak(says: list) -> None:
