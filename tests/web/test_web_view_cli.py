@@ -47,7 +47,7 @@ def test_load_session_skips_damage_and_keeps_order(tmp_path):
 
 
 def test_no_map_gives_an_empty_payload():
-    assert load_map_info(None, None) == ({}, "no map")
+    assert load_map_info(None) == ({}, "no map")
 
 
 async def test_served_session_endpoint(tmp_path):
@@ -144,6 +144,7 @@ def _room_map(tmp_path):
 
 
 def test_view_config_draws_the_daemon_map_with_its_body_radius_and_heading_offset(tmp_path):
+    from uwbnav.daemon.config import load_config
     from uwbnav.web.payload import CELL_INFLATED, rle_decode
 
     map_path = _room_map(tmp_path)
@@ -154,7 +155,10 @@ def test_view_config_draws_the_daemon_map_with_its_body_radius_and_heading_offse
             f'[map]\npath = "{map_path.as_posix()}"\n[imu]\nheading_offset_deg = -12.5\n'
             f"[planning]\nbody_radius_m = {radius}\n"
         )
-        payload, desc = load_map_info(None, cfg)
+        c = load_config(cfg)  # what `view --config` hands the page: plain values of the config
+        payload, desc = load_map_info(
+            c.map.path, heading_offset_deg=c.imu.heading_offset_deg, planning=c.params["planning"]
+        )
         assert desc == str(map_path) and payload["name"] == "room"
         assert payload["heading_offset_deg"] == -12.5
         cfgs[radius] = (

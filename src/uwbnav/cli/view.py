@@ -50,7 +50,17 @@ def run(args: argparse.Namespace) -> int:
 
     in_range("--port", args.port, 0, 65535)
     records = load_session(args.session, warn=warn)
-    map_info, map_desc = load_map_info(args.map, args.config)
+    map_path, page = args.map, {}
+    if args.config:
+        from uwbnav.daemon.config import load_config
+
+        cfg = load_config(args.config)
+        map_path = cfg.map.path
+        page = {
+            "heading_offset_deg": float(cfg.imu.heading_offset_deg),
+            "planning": cfg.params.get("planning"),
+        }
+    map_info, map_desc = load_map_info(map_path, **page)
 
     def ready(server) -> None:
         t0, t1 = records[0]["t"], records[-1]["t"]

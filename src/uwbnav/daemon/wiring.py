@@ -7,6 +7,10 @@ driver lazily, so a PC without smbus2/spidev/gpiozero pins still builds the simu
 configs. A backend value of the form ``"package.module:factory"`` loads a third-party (or test)
 factory with the same signature.
 
+Backends that are not drivers plug in from above: a :class:`Backend` registered under its name
+with :func:`register_backend`, or found through the ``uwbnav.backends`` entry-point group (the
+simulator's ``sim`` is one: ``uwbnav.sim.backend:BACKEND``). The daemon never imports them.
+
 This is the only place that reads the config for the pure layers: they get plain parameters.
 """
 
@@ -14,9 +18,11 @@ from __future__ import annotations
 
 import datetime as dt
 import importlib
+import importlib.metadata
 import logging
 import time
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncIterator, Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -222,35 +228,65 @@ def _gpio_buttons(cfg: Config, clock: Clock) -> RecordSource:
     )
 
 
-def _sim(kind: str) -> SourceFactory:
-    def make(cfg: Config, clock: Clock) -> RecordSource:
-        from uwbnav.sim import daemon_sources
-
-        return daemon_sources.source(kind, cfg, clock)
-
-    return make
-
-
 UWB_BACKENDS: dict[str, SourceFactory] = {
     "uart": _uart("arduino"),
     "dwm1001-shell": _uart("dwm1001-shell"),
     "dwm1001-tlv": _uart("dwm1001-tlv"),
     "spi": _spi,
     "replay": _replay("uwb", "range"),
-    "sim": _sim("uwb"),
 }
 IMU_BACKENDS: dict[str, SourceFactory] = {
     "bno055": _bno055,
     "replay": _replay("imu", "heading"),
-    "sim": _sim("imu"),
 }
 BUTTON_BACKENDS: dict[str, SourceFactory | None] = {
     "gpio": _gpio_buttons,
     "replay": _replay("buttons", "button"),
-    "sim": _sim("buttons"),
     "none": None,
 }
 REGISTRIES: dict[str, dict[str, Any]] = {"uwb": UWB_BACKENDS, "imu": IMU_BACKENDS, "buttons": BUTTON_BACKENDS}
+SOURCE_SECTIONS = ("uwb", "imu", "buttons")
+
+#: Where installed packages announce backends: ``name = "package.module:BACKEND"``.
+ENTRY_POINT_GROUP = "uwbnav.backends"
+
+
+@dataclass(frozen=True)
+class Backend:
+    """A backend that plugs into the daemon from above, under one name for several sections.
+
+    ``sources`` maps a section (``uwb``, ``imu``, ``buttons``) to its factory ``(cfg, clock) ->
+    source``. ``attach(cfg, speaker_port, clock) -> (speaker_port, clock)``, when given, runs
+    once in :func:`build_app` if any source of the config uses this backend: the simulator's
+    world listens to the speaker through it and, off real time, lends the App its clock.
+    """
+
+    sources: Mapping[str, SourceFactory]
+    attach: Callable[[Config, Any, Callable[[], float]], tuple[Any, Callable[[], float]]] | None = None
+    description: str = field(default="", compare=False)
+
+
+_REGISTERED: dict[str, Backend] = {}
+
+
+def register_backend(name: str, backend: Backend) -> None:
+    """Make ``name`` a backend value of the sections ``backend.sources`` names."""
+    unknown = set(backend.sources) - set(SOURCE_SECTIONS)
+    if unknown:
+        raise ValueError(f"backend {name!r}: no such source section(s) {', '.join(sorted(unknown))}")
+    _REGISTERED[name] = backend
+
+
+def find_backend(name: str) -> Backend | None:
+    """The registered backend ``name``, loading it from the ``uwbnav.backends`` entry points if needed."""
+    if name not in _REGISTERED:
+        for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP, name=name):
+            got = ep.load()
+            if not isinstance(got, Backend):
+                raise ConfigError(f"entry point {ep.value!r} ({ENTRY_POINT_GROUP}) is not a Backend")
+            register_backend(name, got)
+            break
+    return _REGISTERED.get(name)
 
 
 def resolve_plugin(cfg: Config, section: str, value: str) -> Callable[..., Any]:
@@ -267,13 +303,22 @@ def _factory(cfg: Config, section: str) -> SourceFactory | None:
     name = cfg.sections[section]["backend"]
     if ":" in name:
         return resolve_plugin(cfg, section, name)
-    return REGISTRIES[section][name]
+    if name in REGISTRIES[section]:
+        return REGISTRIES[section][name]
+    backend = find_backend(name)
+    if backend is None or section not in backend.sources:
+        raise ConfigError(
+            f"{cfg.path}: {section}.backend = {name!r}: no such backend here (built in: "
+            f"{', '.join(REGISTRIES[section])}; others come from packages installed with an "
+            f"{ENTRY_POINT_GROUP!r} entry point)"
+        )
+    return backend.sources[section]
 
 
 def source_specs(cfg: Config, clock: Clock) -> list[SourceSpec]:
     """How the App runs each configured source (factories, so a restart gets a fresh one)."""
     specs = []
-    for section in ("uwb", "imu", "buttons"):
+    for section in SOURCE_SECTIONS:
         factory = _factory(cfg, section)
         if factory is None:
             continue
@@ -297,11 +342,6 @@ def source_specs(cfg: Config, clock: Clock) -> list[SourceSpec]:
             )
         )
     return specs
-
-
-def build_sources(cfg: Config, clock: Clock = time.monotonic) -> list[RecordSource]:
-    """One fresh source per configured device (``check`` and tools; the App uses :func:`source_specs`)."""
-    return [spec.make() for spec in source_specs(cfg, clock)]
 
 
 # ---------------------------------------------------------------------------- speech
@@ -375,9 +415,18 @@ def session_header(cfg: Config, navmap: Any = None) -> dict[str, Any]:
     }
 
 
-def uses_sim(cfg: Config) -> bool:
-    """True when any source runs on the simulator."""
-    return any(cfg.sections[s]["backend"] == "sim" for s in ("uwb", "imu", "buttons"))
+def attach_backends(cfg: Config, port: Any, clock: Callable[[], float]) -> tuple[Any, Callable[[], float]]:
+    """Let each plugged-in backend the config uses wrap the speaker port and lend the App a clock."""
+    seen: set[str] = set()
+    for section in SOURCE_SECTIONS:
+        name = cfg.sections[section]["backend"]
+        if name in seen or name in REGISTRIES[section] or ":" in name:
+            continue
+        seen.add(name)
+        backend = find_backend(name)
+        if backend is not None and backend.attach is not None:
+            port, clock = backend.attach(cfg, port, clock)
+    return port, clock
 
 
 def build_app(cfg: Config, *, clock: AppClock | None = None, notifier: Any = None) -> App:
@@ -392,14 +441,8 @@ def build_app(cfg: Config, *, clock: AppClock | None = None, notifier: Any = Non
     catalog = build_catalog(cfg)
     nav = build_navigator(cfg, navmap=navmap, catalog=catalog)
     port: Any = SpeakerPort(build_speaker(cfg, catalog), cfg.daemon.lang)
-    if uses_sim(cfg):
-        from uwbnav.sim import daemon_sources
-
-        # The simulated person must hear what is said; at speed != 1 the whole App runs on
-        # simulated time so guidance timers match the walker.
-        port = daemon_sources.tap_speaker(cfg, port, app_clock)
-        if cfg.sim.speed != 1.0:
-            app_clock = daemon_sources.session(cfg).clock
+    # A simulated person must hear what is said; off real time the App runs on simulated time.
+    port, app_clock = attach_backends(cfg, port, app_clock)
     specs = source_specs(cfg, app_clock)
     # Built even without map.watch: SIGHUP re-reads the map through it.
     watcher = MapWatcher(cfg.map.path, load_map, navmap=navmap, interval_s=cfg.map.watch_interval_s)

@@ -73,22 +73,15 @@ def load_session(path: str | Path, *, warn: Callable[[str], None] | None = None)
 
 
 def load_map_info(
-    map_path: str | Path | None = None, config_path: str | Path | None = None
+    map_path: str | Path | None = None, *, heading_offset_deg: float = 0.0, planning: Any = None
 ) -> tuple[dict[str, Any], str]:
-    """The page's map payload from a map file or a daemon config (its ``map.path``).
+    """The page's map payload from a map file, drawn with the daemon's planning tunables.
 
-    Returns ``(payload, description)``; with neither argument the payload is empty and the page
-    fits its view to the recorded track. :raises MapError: / :raises ConfigError: naming the file.
+    ``planning`` (a :class:`~uwbnav.planning.PlanningParams`, default the defaults) and
+    ``heading_offset_deg`` are the values the daemon ran with: the caller reads them from its
+    config. Returns ``(payload, description)``; without a map the payload is empty and the page
+    fits its view to the recorded track. :raises MapError: naming the file.
     """
-    heading_offset_deg = 0.0
-    body_radius_m: float | None = None
-    if config_path is not None:
-        from uwbnav.daemon.config import load_config  # only `view --config` needs the daemon
-
-        cfg = load_config(config_path)
-        map_path = cfg.map.path
-        heading_offset_deg = float(cfg.imu.heading_offset_deg)
-        body_radius_m = getattr(cfg.params.get("planning"), "body_radius_m", None)
     if map_path is None:
         return {}, "no map"
     from uwbnav.planning.inflation import inflate
@@ -96,9 +89,8 @@ def load_map_info(
     from uwbnav.planning.params import PlanningParams
 
     navmap = load_map(map_path)
-    if body_radius_m is None:
-        body_radius_m = PlanningParams().body_radius_m
-    inflated = inflate(navmap.grid, navmap.resolution_m, body_radius_m)
+    params = planning if planning is not None else PlanningParams()
+    inflated = inflate(navmap.grid, navmap.resolution_m, params.body_radius_m)
     return navmap_payload(navmap, inflated, heading_offset_deg=heading_offset_deg), str(map_path)
 
 
