@@ -182,13 +182,13 @@ def test_bad_ranges_never_reach_guidance():
 
 
 def test_map_reload_with_moved_anchors_rebuilds_positioning():
-    from uwbnav.positioning import Positioner, anchors_from_dicts
+    from dataclasses import replace
 
-    old = [
-        {"id": f"A{i}", "x": x, "y": y, "z": 2.4}
-        for i, (x, y) in enumerate([(0, 0), (7, 0), (7, 7), (0, 7)], 1)
-    ]
-    new = [dict(a, x=a["x"] + 0.5) for a in old]
+    from uwbnav.anchors import Anchor
+    from uwbnav.positioning import Positioner
+
+    old = [Anchor(f"A{i}", x, y, 2.4) for i, (x, y) in enumerate([(0, 0), (7, 0), (7, 7), (0, 7)], 1)]
+    new = [replace(a, x_m=a.x_m + 0.5) for a in old]
 
     @dataclass
     class AMap:
@@ -197,7 +197,7 @@ def test_map_reload_with_moved_anchors_rebuilds_positioning():
 
     nav = Navigator(
         AMap([Dest("door", 9.0, 9.0)], old),
-        Positioner(anchors_from_dicts(old, "old"), tag_height_m=1.7),
+        Positioner(old, tag_height_m=1.7),
         Planner(),
         Guide(),
         Selector(),

@@ -78,7 +78,7 @@ def lab(tmp_path):
 
 
 def _anchors(navmap):
-    return [dict(a) for a in navmap.anchors]
+    return [a.to_dict() for a in navmap.anchors]
 
 
 def test_a_map_edit_hands_only_the_changed_cells_to_the_planner_and_says_so(lab, monkeypatch):

@@ -31,7 +31,7 @@ def test_planning_lab_is_the_paper_room(repo_root):
     kinds = {f.kind for f in Layout.load(repo_root / "maps" / "lab" / "layout.yaml").furniture}
     assert {"table", "chair", "cabinet"} <= kinds
     assert len(nav.destinations) >= 4
-    assert {(a["x"], a["y"]) for a in nav.anchors} == {(0.0, 0.0), (7.5, 0.0), (7.5, 7.5), (0.0, 7.5)}
+    assert {(a.x_m, a.y_m) for a in nav.anchors} == {(0.0, 0.0), (7.5, 0.0), (7.5, 7.5), (0.0, 7.5)}
 
 
 def test_planning_clinic_is_a_big_floor(repo_root):

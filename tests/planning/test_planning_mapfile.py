@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from uwbnav.anchors import Anchor
 from uwbnav.errors import MapError
 from uwbnav.planning import NavMap, load_map, save_map
 from uwbnav.planning.mapfile import write_pgm
@@ -62,7 +63,7 @@ def test_planning_text_grid_with_header_and_sidecar(tmp_path):
     assert nav.grid.tolist() == [[False, False, False], [True, False, False]]
     assert nav.resolution_m == 0.5 and nav.origin_xy == (-1.0, 0.0)
     assert nav.destinations[0].spoken["vi"] == "ghế sofa"
-    assert nav.anchors == [{"id": "A1", "x": 0.0, "y": 0.0, "z": 2.4}]
+    assert nav.anchors == [Anchor("A1", 0.0, 0.0, 2.4)]
     assert nav.destination("SOFA").name == "sofa"
 
 
@@ -114,7 +115,7 @@ def test_planning_bad_images_and_grids(tmp_path):
         ("destinations:\n  - {name: a, y: 0.1}\n", "missing field 'x'"),
         ("destinations:\n  - {name: a, x: 9, y: 0.1}\n", "outside the map"),
         ("destinations:\n  - {name: a, x: 0.1, y: 0.1, spoken: {en: ''}}\n", "spoken"),
-        ("anchors:\n  - {id: A1, x: 0, y: 0}\n", "missing field 'z'"),
+        ("anchors:\n  - {id: A1, x: 0, y: 0}\n", "missing key 'z'"),
         ("places: []\n", "unknown field"),
     ],
 )
@@ -129,8 +130,8 @@ def test_planning_bad_sidecar_names_file_and_field(tmp_path, sidecar, message):
 def test_planning_save_and_reload_round_trip(tmp_path):
     grid = np.zeros((5, 7), dtype=bool)
     grid[0, 6] = grid[4, 0] = True
-    nav = NavMap(grid, 0.2, (0.5, -1.0), anchors=[{"id": "A", "x": 0.0, "y": 0.0, "z": 2.0}])
+    nav = NavMap(grid, 0.2, (0.5, -1.0), anchors=[Anchor("A", 0.0, 0.0, 2.0)])
     back = load_map(save_map(nav, tmp_path, "r"))
     assert (back.grid == grid).all()
     assert back.resolution_m == 0.2 and back.origin_xy == (0.5, -1.0)
-    assert back.anchors[0]["id"] == "A"
+    assert back.anchors == [Anchor("A", 0.0, 0.0, 2.0)]

@@ -4,11 +4,12 @@ import math
 
 import numpy as np
 
+from uwbnav.anchors import Anchor
 from uwbnav.sim.collision import Occupancy
 from uwbnav.sim.fix_quality import fix_quality
-from uwbnav.sim.radio import Radio, RadioParams, SimAnchor
+from uwbnav.sim.radio import Radio, RadioParams
 
-ANCHORS = [SimAnchor(f"A{i}", 5.0 * i, 0.0 if i % 2 else 10.0, 2.8) for i in range(8)]
+ANCHORS = [Anchor(f"A{i}", 5.0 * i, 0.0 if i % 2 else 10.0, 2.8) for i in range(8)]
 
 
 def corridor() -> Occupancy:

@@ -8,16 +8,17 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from uwbnav.anchors import Anchor
 from uwbnav.frames import wrap180
 from uwbnav.sim.collision import Occupancy
 from uwbnav.sim.imu import Imu, ImuParams
-from uwbnav.sim.radio import Radio, RadioParams, SimAnchor
+from uwbnav.sim.radio import Radio, RadioParams
 
 ANCHORS = [
-    SimAnchor("A1", 0, 0, 2.4),
-    SimAnchor("A2", 7.5, 0, 2.4),
-    SimAnchor("A3", 7.5, 7.5, 2.4),
-    SimAnchor("A4", 0, 7.5, 2.4),
+    Anchor("A1", 0, 0, 2.4),
+    Anchor("A2", 7.5, 0, 2.4),
+    Anchor("A3", 7.5, 7.5, 2.4),
+    Anchor("A4", 0, 7.5, 2.4),
 ]
 EMPTY = Occupancy(np.zeros((75, 75), dtype=bool), 0.1)
 

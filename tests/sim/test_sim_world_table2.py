@@ -5,18 +5,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from uwbnav.anchors import Anchor
 from uwbnav.records import Heading, Range, Say
 from uwbnav.sim.collision import Occupancy
-from uwbnav.sim.radio import SimAnchor, sim_anchors
 from uwbnav.sim.table2 import PAPER_TABLE2, average, format_table2, reproduce_table2
 from uwbnav.sim.walker import Walker, WalkerParams
 from uwbnav.sim.world import SimWorld, WorldParams, make_rngs
 
 ANCHORS = [
-    SimAnchor("A1", 0, 0, 2.4),
-    SimAnchor("A2", 7.5, 0, 2.4),
-    SimAnchor("A3", 7.5, 7.5, 2.4),
-    SimAnchor("A4", 0, 7.5, 2.4),
+    Anchor("A1", 0, 0, 2.4),
+    Anchor("A2", 7.5, 0, 2.4),
+    Anchor("A3", 7.5, 7.5, 2.4),
+    Anchor("A4", 0, 7.5, 2.4),
 ]
 
 
@@ -101,8 +101,3 @@ def test_table2_matches_the_papers_magnitude() -> None:
         assert r.max_cm >= r.rmse_cm >= r.mean_cm > 0
     text = format_table2(rows)
     assert "P5" in text and "avg" in text
-
-
-def test_sim_anchors_reads_map_dicts() -> None:
-    got = sim_anchors([{"id": "A1", "x": 0.0, "y": 1.0, "z": 2.4}])
-    assert got == [SimAnchor("A1", 0.0, 1.0, 2.4)]

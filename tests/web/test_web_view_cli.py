@@ -9,6 +9,7 @@ import sys
 import aiohttp
 from web_support import walk_records, write_session
 
+from uwbnav.anchors import parse_anchors
 from uwbnav.web.replay import load_map_info, load_session, serve_session
 
 
@@ -79,7 +80,7 @@ def test_map_file_gives_grid_inflation_anchors_and_destinations(tmp_path):
     from uwbnav.web.payload import CELL_INFLATED, CELL_OBSTACLE, rle_decode
 
     g, _ = room_grid()
-    nm = NavMap(g, 0.1, (0.0, 0.0), [Destination("window", 6.0, 6.0)], [dict(a) for a in ANCHORS])
+    nm = NavMap(g, 0.1, (0.0, 0.0), [Destination("window", 6.0, 6.0)], parse_anchors(ANCHORS, "test"))
     path = save_map(nm, tmp_path, "room")
     payload, desc = load_map_info(path)
     assert desc == str(path) and payload["name"] == "room"
@@ -139,7 +140,7 @@ def _room_map(tmp_path):
     from uwbnav.planning.navmap import Destination, NavMap
 
     g, _ = room_grid()
-    nm = NavMap(g, 0.1, (0.0, 0.0), [Destination("window", 6.0, 6.0)], [dict(a) for a in ANCHORS])
+    nm = NavMap(g, 0.1, (0.0, 0.0), [Destination("window", 6.0, 6.0)], parse_anchors(ANCHORS, "test"))
     return save_map(nm, tmp_path, "room")
 
 

@@ -17,7 +17,6 @@ def run(quick: bool = False) -> dict[str, Any]:
     from uwbnav.planning import load_map
     from uwbnav.sim.batch import default_workers, run_batch
     from uwbnav.sim.person import PERSON_NAMES
-    from uwbnav.sim.radio import sim_anchors
     from uwbnav.sim.table2 import PAPER_AVERAGE_CM, average, reproduce_table2
     from uwbnav.sim.trial import bundled_map, room_occupancy
 
@@ -43,7 +42,7 @@ def run(quick: bool = False) -> dict[str, Any]:
                 "projected_200_trials_s": round(200 * s.wall_s / max(1, s.trials), 1),
             }
     navmap = load_map(map_path)
-    rows = reproduce_table2(sim_anchors(navmap.anchors), room_occupancy(navmap, map_path), seed=0)
+    rows = reproduce_table2(list(navmap.anchors), room_occupancy(navmap, map_path), seed=0)
     m, x, r = average(rows)
     out["table2"] = {
         "mean_cm": round(m, 1),

@@ -152,12 +152,11 @@ def _plots(args: argparse.Namespace, summary) -> list[str]:
 
 def _table2(args: argparse.Namespace, map_path: str) -> int:
     from uwbnav.planning import load_map
-    from uwbnav.sim.radio import sim_anchors
     from uwbnav.sim.table2 import average, format_table2, reproduce_table2
     from uwbnav.sim.trial import room_occupancy
 
     navmap = load_map(map_path)
-    anchors = sim_anchors(navmap.anchors)
+    anchors = list(navmap.anchors)
     rows = reproduce_table2(anchors, room_occupancy(navmap, map_path), seed=args.seed)
     if args.json:
         m, x, r = average(rows)

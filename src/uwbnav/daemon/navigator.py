@@ -463,19 +463,17 @@ class Navigator:
         positioner is rebuilt with the new ones (same method and tunables) -- but only when its
         anchors came from the map; anchors given separately (``map.anchors``) stay.
         """
-        old = [dict(a) for a in getattr(self.navmap, "anchors", ()) or ()]
-        new = [dict(a) for a in getattr(navmap, "anchors", ()) or ()]
+        old = list(getattr(self.navmap, "anchors", ()) or ())
+        new = list(getattr(navmap, "anchors", ()) or ())
         pos = self.positioner
         if old == new or not new or not hasattr(pos, "anchors"):
             return []
-        from uwbnav.positioning import anchors_from_dicts
+        from uwbnav.anchors import usable_anchors
 
         try:
-            if [(a.id, a.x_m, a.y_m, a.z_m) for a in pos.anchors] != [
-                (a.id, a.x_m, a.y_m, a.z_m) for a in anchors_from_dicts(old, "previous map")
-            ]:
+            if list(pos.anchors) != old:
                 return []
-            anchors = anchors_from_dicts(new, str(getattr(navmap, "path", "new map")))
+            anchors = usable_anchors(new, str(getattr(navmap, "path", "new map")))
             self.positioner = type(pos)(
                 anchors,
                 method=pos.method,

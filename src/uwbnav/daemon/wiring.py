@@ -56,7 +56,7 @@ def build_catalog(cfg: Config) -> Any:
 
 def build_anchors(cfg: Config, navmap: Any) -> list[Any]:
     """``map.anchors`` if set, else the anchors the map file carries."""
-    from uwbnav.positioning import anchors_from_dicts, load_anchors
+    from uwbnav.anchors import load_anchors, usable_anchors
 
     if cfg.map.anchors is not None:
         return load_anchors(cfg.map.anchors)
@@ -64,7 +64,7 @@ def build_anchors(cfg: Config, navmap: Any) -> list[Any]:
         raise ConfigError(
             f"{cfg.path}: map.anchors: the map {cfg.map.path} has no anchors; give an anchors.json here"
         )
-    return anchors_from_dicts(list(navmap.anchors), str(cfg.map.path))
+    return usable_anchors(navmap.anchors, str(cfg.map.path))
 
 
 def build_navigator(cfg: Config, *, navmap: Any = None, catalog: Any = None) -> Any:

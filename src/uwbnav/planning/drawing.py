@@ -37,7 +37,7 @@ def draw_route(out: Path, nav: NavMap, inflated: np.ndarray, result: PlanResult 
         ax.plot(d.x_m, d.y_m, "*", color="tab:green", ms=10)
         ax.annotate(d.name, (d.x_m, d.y_m), textcoords="offset points", xytext=(4, 4), fontsize=8)
     for a in nav.anchors:
-        ax.plot(a["x"], a["y"], "^", color="tab:purple", ms=8)
+        ax.plot(a.x_m, a.y_m, "^", color="tab:purple", ms=8)
     title = nav.name or "map"
     if result is not None:
         title += f": {result.length_m:.2f} m" if result.reachable else f": {result.note}"

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import random
 
+from uwbnav.anchors import Anchor
 from uwbnav.planning.layout import Furniture, Layout, Rect
 from uwbnav.planning.navmap import Destination
 
@@ -86,7 +87,7 @@ def generate_floor(
     for ay in _grid_points(height_m, step):
         for ax in _grid_points(width_m, step):
             n += 1
-            anchors.append({"id": f"A{n}", "x": ax, "y": ay, "z": 2.8})
+            anchors.append(Anchor(f"A{n}", ax, ay, 2.8))
     return Layout(
         name=f"floor_{int(width_m)}x{int(height_m)}",
         width_m=width_m, height_m=height_m, resolution_m=resolution_m, outer_wall_m=0.2,

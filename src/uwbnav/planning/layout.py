@@ -18,6 +18,7 @@ import numpy as np
 import yaml
 from scipy import ndimage
 
+from uwbnav.anchors import Anchor
 from uwbnav.errors import MapError
 from uwbnav.planning.inflation import inflate
 from uwbnav.planning.mapfile import (
@@ -70,7 +71,7 @@ class Layout:
     doors: tuple[Rect, ...] = ()
     furniture: tuple[Furniture, ...] = ()
     destinations: tuple[Destination, ...] = ()
-    anchors: tuple[dict[str, Any], ...] = ()
+    anchors: tuple[Anchor, ...] = ()
     doorway_xy: tuple[float, float] | None = None
     source: Path | None = field(default=None, compare=False)
 
@@ -162,7 +163,7 @@ class Layout:
             "destinations": [
                 {"name": d.name, "x": d.x_m, "y": d.y_m, "spoken": dict(d.spoken)} for d in self.destinations
             ],
-            "anchors": [dict(a) for a in self.anchors],
+            "anchors": [a.to_dict() for a in self.anchors],
         }
         if self.doorway_xy is not None:
             out["doorway"] = {"x": self.doorway_xy[0], "y": self.doorway_xy[1]}
@@ -229,7 +230,7 @@ class Layout:
         """The rendered map with this layout's destinations, anchors and doorway."""
         return NavMap(
             self.render(), self.resolution_m, self.origin_xy, list(self.destinations),
-            [dict(a) for a in self.anchors], path if path is not None else self.source, self.name,
+            list(self.anchors), path if path is not None else self.source, self.name,
             self.doorway_xy,
         )  # fmt: skip
 

@@ -15,7 +15,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-from uwbnav.errors import MapError
+from uwbnav.anchors import MAX_COORD_M, Anchor
+from uwbnav.anchors import parse_anchors as _parse_anchors
+from uwbnav.errors import AnchorError, MapError
 from uwbnav.planning.navmap import Destination, NavMap
 
 SIDECAR_SUFFIX = ".nav.yaml"
@@ -31,8 +33,6 @@ MAX_RESOLUTION_M = 0.5
 MAX_CELLS = 16_000_000
 #: Width or height of the map in metres: a building, not a city.
 MAX_EXTENT_M = 2000.0
-#: |origin| and destination / anchor coordinates, metres.
-MAX_COORD_M = 100_000.0
 #: Map YAML and sidecar files (text): a hand-written file is a few kB.
 MAX_YAML_BYTES = 1 << 20
 #: Map images and text grids: a 4000 x 4000 PGM is 16 MB.
@@ -279,7 +279,7 @@ def save_map(nav: NavMap, directory: str | Path, name: str) -> Path:
             {"name": x.name, "x": round(x.x_m, 4), "y": round(x.y_m, 4), "spoken": dict(x.spoken)}
             for x in nav.destinations
         ],
-        "anchors": [dict(a) for a in nav.anchors],
+        "anchors": [a.to_dict() for a in nav.anchors],
     }
     if nav.doorway_xy is not None:
         side["doorway"] = {"x": nav.doorway_xy[0], "y": nav.doorway_xy[1]}
@@ -393,26 +393,9 @@ def parse_destinations(items: Any, where: Path, nav: NavMap | None = None) -> li
     return out
 
 
-def parse_anchors(items: Any, where: Path) -> list[dict[str, Any]]:
-    """Validate ``[{id, x, y, z}, ...]`` (the anchors.json form); extra keys are kept."""
-    if not isinstance(items, list):
-        raise MapError(f"{where}: field 'anchors' must be a list of {{id, x, y, z}}")
-    out: list[dict[str, Any]] = []
-    seen: set[str] = set()
-    for i, item in enumerate(items):
-        if not isinstance(item, dict) or not isinstance(item.get("id"), str | int):
-            raise MapError(f"{where}: anchors[{i}] must be a mapping with id, x, y, z")
-        aid = str(item["id"])
-        if aid in seen:
-            raise MapError(f"{where}: anchors[{i}]: duplicate id {aid!r}")
-        seen.add(aid)
-        a = dict(item)
-        a["id"] = aid
-        for k in ("x", "y", "z"):
-            a[k] = _number(item, k, f"{where}: anchors[{i}]")
-            if abs(a[k]) > MAX_COORD_M:
-                raise MapError(
-                    f"{where}: anchors[{i}].{k} = {a[k]} is more than {MAX_COORD_M:g} m from the origin"
-                )
-        out.append(a)
-    return out
+def parse_anchors(items: Any, where: Path) -> list[Anchor]:
+    """The anchors of a sidecar or layout (:func:`uwbnav.anchors.parse_anchors`), errors as MapError."""
+    try:
+        return _parse_anchors(items, where)
+    except AnchorError as e:
+        raise MapError(str(e)) from e

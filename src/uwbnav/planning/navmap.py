@@ -5,10 +5,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
+from uwbnav.anchors import Anchor
 from uwbnav.errors import MapError
 from uwbnav.planning.grid import Cell, OccupancyGrid
 
@@ -31,14 +31,14 @@ class Destination:
 class NavMap:
     """Obstacles ``grid[row, col]`` (bool, row 0 = bottom of the plan) and what the map carries.
 
-    ``anchors`` are dicts ``{"id", "x", "y", "z"}`` exactly as in ``anchors.json``.
+    ``anchors`` are :class:`uwbnav.anchors.Anchor` (the map file holds them as in ``anchors.json``).
     """
 
     grid: np.ndarray
     resolution_m: float
     origin_xy: tuple[float, float] = (0.0, 0.0)
     destinations: list[Destination] = field(default_factory=list)
-    anchors: list[dict[str, Any]] = field(default_factory=list)
+    anchors: list[Anchor] = field(default_factory=list)
     path: Path | None = None
     name: str = ""
     doorway_xy: tuple[float, float] | None = None

@@ -194,7 +194,7 @@ def scripted_walk(
 
     from uwbnav.errors import MapError
     from uwbnav.planning import RoutePlanner
-    from uwbnav.sim.radio import Radio, RadioParams, sim_anchors
+    from uwbnav.sim.radio import Radio, RadioParams
     from uwbnav.sim.trial import _sim_config, build_daemon, bundled_map, room_occupancy
     from uwbnav.sim.world import ANCHOR_REQUEST_S, make_rngs
 
@@ -229,7 +229,7 @@ def scripted_walk(
     speed = float(rng_speed.uniform(0.4, 1.0))
     truth, total = _walk_positions(route, speed, 2.0, 0.02)
     tag_h = float(cfg.uwb.tag_height_m or 1.7)
-    radio_ = Radio(sim_anchors(navmap.anchors), occ, radio or RadioParams(), rng_radio)
+    radio_ = Radio(list(navmap.anchors), occ, radio or RadioParams(), rng_radio)
     ask = getattr(cfg.uwb, "anchor_select", "bridge") == "map"
     t_end = truth[-1][0]
     ts = np.array([p[0] for p in truth])

@@ -22,10 +22,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from uwbnav.positioning import Anchor
+from uwbnav.anchors import Anchor
 from uwbnav.positioning.calibration import Calibration, _poses, calibrate_stops
 from uwbnav.records import Range
-from uwbnav.sim.radio import Radio, SimAnchor
+from uwbnav.sim.radio import Radio
 
 #: The survey: this long standing at the point, turning one full circle, at the radio's rate.
 SURVEY_S = 30.0
@@ -64,7 +64,7 @@ def survey_calibration(
     """
     survey = Radio(radio.anchors, radio.occupancy, radio.params, rng)
     survey.offsets_m = dict(radio.offsets_m)
-    anchors: Sequence[SimAnchor] = radio.anchors
+    anchors: Sequence[Anchor] = radio.anchors
     stops = [(at_xy, list(anchors))]
     # The point sees every anchor in a room; in a building, add stops for the anchors it misses.
     stops[0] = (at_xy, [a for a in anchors if _sees(radio, at_xy, a, tag_height_m)] or list(anchors))
@@ -91,7 +91,7 @@ def survey_calibration(
     # uncalibrated, as they would in a real installation: a range through a wall says nothing
     # about the antenna delay.
     surveyed = {a.id for _, seen in stops for a in seen}
-    solver = [Anchor(a.id, a.x_m, a.y_m, a.z_m) for a in anchors if a.id in surveyed]
+    solver = [a for a in anchors if a.id in surveyed]
     # Each stop is a full turn: as many poses as heading sectors it covered (the installer's
     # helmet logs its headings), so each anchor's own offset is calibrated, not only the common one.
     turn = _poses([360.0 * i / n for i in range(n)])
@@ -103,13 +103,13 @@ def survey_calibration(
     return Calibration(cal.offsets_m, {"at": [list(xy) for xy, _ in stops], **cal.meta})
 
 
-def _sees(radio: Radio, xy: tuple[float, float], a: SimAnchor, tag_height_m: float) -> bool:
+def _sees(radio: Radio, xy: tuple[float, float], a: Anchor, tag_height_m: float) -> bool:
     return radio.los_blocked_m(xy, a, tag_height_m) == 0.0 and radio.in_reach((xy[0], xy[1], tag_height_m), a)
 
 
 def _extra_stops(
-    radio: Radio, missing: list[SimAnchor], tag_height_m: float
-) -> list[tuple[tuple[float, float], list[SimAnchor]]]:
+    radio: Radio, missing: list[Anchor], tag_height_m: float
+) -> list[tuple[tuple[float, float], list[Anchor]]]:
     """Survey stops for anchors the first point does not see: greedy cover of line-of-sight points."""
     occ = radio.occupancy
     x0, x1, y0, y1 = occ.extent_m
@@ -120,13 +120,13 @@ def _extra_stops(
         if occ.clearance_m(float(x), float(y)) >= STOP_CLEARANCE_M
     ]
     lo, hi = EXTRA_POINT_M
-    seen_from: dict[tuple[float, float], list[SimAnchor]] = {}
+    seen_from: dict[tuple[float, float], list[Anchor]] = {}
     for xy in cands:
         near = [a for a in missing if lo <= math.hypot(a.x_m - xy[0], a.y_m - xy[1]) <= hi]
         seen = [a for a in near if _sees(radio, xy, a, tag_height_m)]
         if seen:
             seen_from[xy] = seen
-    stops: list[tuple[tuple[float, float], list[SimAnchor]]] = []
+    stops: list[tuple[tuple[float, float], list[Anchor]]] = []
     left = {a.id for a in missing}
     while left and seen_from:
         xy, seen = max(seen_from.items(), key=lambda kv: sum(a.id in left for a in kv[1]))

@@ -48,6 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uwbnav.anchors import Anchor
 from uwbnav.frames import bearing_deg, wrap180
 from uwbnav.records import Range
 from uwbnav.sim.collision import WALL_HEIGHT_M, Occupancy, segment_blocked_m
@@ -125,16 +126,6 @@ class RadioParams:
     accept_requests: bool = True  # the bridge honours the host's anchor list (docs/positioning.md)
 
 
-@dataclass(frozen=True, slots=True)
-class SimAnchor:
-    """An anchor as the radio sees it: id and position."""
-
-    id: str
-    x_m: float
-    y_m: float
-    z_m: float
-
-
 class Radio:
     """Ranges from a true tag position, on a round-robin schedule.
 
@@ -144,7 +135,7 @@ class Radio:
 
     def __init__(
         self,
-        anchors: Sequence[SimAnchor],
+        anchors: Sequence[Anchor],
         occupancy: Occupancy,
         params: RadioParams,
         rng: np.random.Generator,
@@ -184,7 +175,7 @@ class Radio:
         self._loss_cache.clear()
 
     # ---- reach and the device list -------------------------------------------------------------
-    def link_loss_db(self, tag_xy: tuple[float, float], anchor: SimAnchor, tag_z_m: float) -> float:
+    def link_loss_db(self, tag_xy: tuple[float, float], anchor: Anchor, tag_z_m: float) -> float:
         """Loss of the link beyond 1 m, dB: free space plus walls and furniture on the line.
 
         Cached per (tag cell, anchor): within a 0.1 m cell the loss changes by a fraction of a dB.
@@ -208,7 +199,7 @@ class Radio:
         )
 
     def _wall_furniture_m(
-        self, tag_xy: tuple[float, float], anchor: SimAnchor, tag_z_m: float
+        self, tag_xy: tuple[float, float], anchor: Anchor, tag_z_m: float
     ) -> tuple[float, float]:
         """(wall loss in 0.2 m-wall equivalents, furniture metres) on the line of sight.
 
@@ -247,7 +238,7 @@ class Radio:
         wall_len = float(runs.sum())
         return (wall_equiv, max(0.0, total - wall_len))
 
-    def in_reach(self, tag_xyz: tuple[float, float, float], anchor: SimAnchor) -> bool:
+    def in_reach(self, tag_xyz: tuple[float, float, float], anchor: Anchor) -> bool:
         """True when an exchange with this anchor can succeed (the link budget holds)."""
         return self.link_loss_db((tag_xyz[0], tag_xyz[1]), anchor, tag_xyz[2]) <= self.params.link_budget_db
 
@@ -311,7 +302,7 @@ class Radio:
         self._set_devices(keep)
 
     def los_blocked_m(
-        self, tag_xy: tuple[float, float], anchor: SimAnchor, tag_z_m: float | None = None
+        self, tag_xy: tuple[float, float], anchor: Anchor, tag_z_m: float | None = None
     ) -> float:
         """Length of the tag→anchor floor-plan line crossing solid cells, near-anchor wall excluded."""
         ax, ay = anchor.x_m, anchor.y_m
@@ -326,12 +317,12 @@ class Radio:
             self.occupancy, tag_xy, end, shell_m=self.params.shell_m, z0_m=tag_z_m, z1_m=z_end
         )
 
-    def true_range_m(self, tag_xyz: tuple[float, float, float], anchor: SimAnchor) -> float:
+    def true_range_m(self, tag_xyz: tuple[float, float, float], anchor: Anchor) -> float:
         """Euclidean distance tag → anchor."""
         return math.dist(tag_xyz, (anchor.x_m, anchor.y_m, anchor.z_m))
 
     def sample(
-        self, t: float, tag_xyz: tuple[float, float, float], anchor: SimAnchor, body_bearing_deg: float | None
+        self, t: float, tag_xyz: tuple[float, float, float], anchor: Anchor, body_bearing_deg: float | None
     ) -> Range | None:
         """One range to ``anchor`` at time ``t`` (``None`` = dropped); no schedule involved."""
         p = self.params
@@ -407,14 +398,3 @@ class Radio:
         jitter = float(self.rng.uniform(-p.jitter_s, p.jitter_s)) if p.jitter_s > 0 else 0.0
         self.next_t = t + max(1e-3, self._period_s + jitter)
         return rec
-
-
-def sim_anchors(items: Sequence[object]) -> list[SimAnchor]:
-    """Anchors from a NavMap's list: ``{"id", "x", "y", "z"}`` dicts or objects with ``x_m``/``y_m``/``z_m``."""
-    out = []
-    for a in items:
-        if isinstance(a, dict):
-            out.append(SimAnchor(str(a["id"]), float(a["x"]), float(a["y"]), float(a.get("z", 0.0))))
-        else:
-            out.append(SimAnchor(str(a.id), float(a.x_m), float(a.y_m), float(a.z_m)))  # type: ignore[attr-defined]
-    return out

@@ -30,7 +30,6 @@ from uwbnav.drivers.base import RecordSource
 from uwbnav.records import ButtonEvent, Heading, Range, Record, Say
 from uwbnav.sim.clock import PacedClock
 from uwbnav.sim.collision import Occupancy
-from uwbnav.sim.radio import sim_anchors
 from uwbnav.sim.walker import Walker
 from uwbnav.sim.world import PHYSICS_DT_S, SimWorld, WorldParams, make_rngs
 
@@ -75,7 +74,7 @@ class SimSession:
         occ = Occupancy.from_navmap(navmap)
         start = self._free_point(occ)
         walker = Walker(start[0], start[1], float(rng_walker.uniform(0, 360)), self.params.walker, rng_walker)
-        anchors = sim_anchors(navmap.anchors)
+        anchors = list(navmap.anchors)
         self.world = SimWorld(
             occ, anchors, walker, self.params, radio_rng=rng_radio, imu_rng=rng_imu, t0=t0, speech=speech
         )

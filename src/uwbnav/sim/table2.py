@@ -19,10 +19,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from uwbnav.positioning.anchors import Anchor
+from uwbnav.anchors import Anchor
 from uwbnav.positioning.eq7 import solve_eq7
 from uwbnav.sim.collision import Occupancy
-from uwbnav.sim.radio import Radio, RadioParams, SimAnchor
+from uwbnav.sim.radio import Radio, RadioParams
 
 #: Table II of the paper: name, true (x, y) in m, mean / max / RMSE error in cm.
 PAPER_TABLE2: tuple[tuple[str, tuple[float, float], float, float, float], ...] = (
@@ -66,7 +66,7 @@ def _reading(
 
 
 def reproduce_table2(
-    anchors: Sequence[SimAnchor],
+    anchors: Sequence[Anchor],
     occupancy: Occupancy,
     *,
     params: RadioParams | None = None,
@@ -80,7 +80,7 @@ def reproduce_table2(
     p = replace(p, outage_rate_hz=0.0)
     rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
     radio = Radio(anchors, occupancy, p, rng)
-    solver_anchors = [Anchor(a.id, a.x_m, a.y_m, a.z_m) for a in anchors]
+    solver_anchors = list(anchors)
     rows: list[Table2Row] = []
     t = 0.0
     for name, (x, y), pm, px, pr in PAPER_TABLE2:

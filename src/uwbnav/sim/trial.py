@@ -35,7 +35,6 @@ import numpy as np
 from uwbnav.records import Fix, Route, Say, Status
 from uwbnav.sim.collision import Occupancy
 from uwbnav.sim.person import person
-from uwbnav.sim.radio import sim_anchors
 from uwbnav.sim.walker import Walker
 from uwbnav.sim.world import SimWorld, WorldParams, make_rngs
 
@@ -379,7 +378,7 @@ def run_trial(spec: TrialSpec, *, timeout_s: float | None = None) -> TrialResult
             heading_offset_deg=heading_offset_deg,
         )
         walker = Walker(start[0], start[1], float(rng_walker.uniform(0, 360)), params.walker, rng_walker)
-        anchors = sim_anchors(world_map.anchors)
+        anchors = list(world_map.anchors)
         world = SimWorld(
             world_occ,
             anchors,

@@ -19,11 +19,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from uwbnav.anchors import Anchor
 from uwbnav.drivers.speech.channel import Played, SpeechChannel
 from uwbnav.records import Heading, Range, Record, Say
 from uwbnav.sim.collision import Occupancy, body_collides
 from uwbnav.sim.imu import Imu, ImuParams
-from uwbnav.sim.radio import Radio, RadioParams, SimAnchor
+from uwbnav.sim.radio import Radio, RadioParams
 from uwbnav.sim.walker import Walker, WalkerParams
 
 #: The host sends the bridge its anchor list at most this often (a short serial line; the
@@ -67,7 +68,7 @@ class SimWorld:
     def __init__(
         self,
         occupancy: Occupancy,
-        anchors: Sequence[SimAnchor],
+        anchors: Sequence[Anchor],
         walker: Walker,
         params: WorldParams,
         *,
