@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from uwbnav.errors import ConfigError, PlanError
-from uwbnav.frames import bearing_deg
 from uwbnav.planning import NavMap, PlanningParams, RoutePlanner, load_map
 from uwbnav.planning.inflation import clearance_m
 from uwbnav.planning.waypoints import segment_cells
@@ -122,30 +121,8 @@ def test_planning_move_start_is_incremental(lab):
     assert again.expanded < 50
 
 
-def test_planning_next_waypoint_bearing_and_progress():
-    g = _room(40, 40)
-    g[15:40, 20] = True  # a wall from the top with a 1.4 m gap at the bottom
-    nav = NavMap(g, 0.1)
-    rp = RoutePlanner(nav, params=PlanningParams(wall_cost=0.0, safety_margin_m=0.0))
-    r = rp.plan((0.6, 3.4), (3.4, 3.4))
-    assert len(r.waypoints_xy) >= 3
-    info = rp.next_waypoint((0.6, 3.4))
-    wx, wy = r.waypoints_xy[1]
-    assert info.index == 1 and (info.x_m, info.y_m) == (wx, wy)
-    assert info.bearing_deg == pytest.approx(bearing_deg(wx - 0.6, wy - 3.4))
-    assert info.remaining_m == pytest.approx(r.length_m, rel=1e-6)
-    # Standing on waypoint 1 moves the target on, and never back.
-    later = rp.next_waypoint((wx, wy))
-    assert later.index >= 2
-    assert rp.next_waypoint((0.6, 3.4)).index >= later.index
-    end = rp.next_waypoint((3.35, 3.4))
-    assert end.is_goal and end.distance_m < 0.1
-
-
-def test_planning_next_waypoint_without_route_raises():
+def test_planning_move_start_without_route_raises():
     rp = RoutePlanner(NavMap(_room(), 0.1))
-    with pytest.raises(PlanError):
-        rp.next_waypoint((1.0, 1.0))
     with pytest.raises(PlanError):
         rp.move_start((1.0, 1.0))
 

@@ -412,13 +412,9 @@ class Guide:
         """Progress along the route from a fix (never backwards); the next waypoint's index."""
         g, p = self._geom, self._p
         assert g is not None
-        s, xt = g.locate(pos, self._s, _LOCATE_WINDOW_M + p.lookahead_m)
-        s = max(self._s, s)
-        k = g.index_after(s)
-        if k < g.last_index and g.distance_to(pos, k) <= p.pass_radius_m:
-            s = max(s, g.cum_m[k])  # standing on the waypoint: the next leg is the one to follow
-            k = g.index_after(s)
-        self._s, self._xtrack, self._k = s, xt, k
+        self._s, self._xtrack, self._k = g.progress(
+            pos, self._s, _LOCATE_WINDOW_M + p.lookahead_m, p.pass_radius_m
+        )
 
     def _track_progress(self, t: float, out: list[Out]) -> None:
         """Arrival, silent re-routing and the goal callout from the latest valid fix."""

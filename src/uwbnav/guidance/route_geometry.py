@@ -82,40 +82,10 @@ class RouteGeometry:
         w = self.points[index]
         return math.hypot(p[0] - w[0], p[1] - w[1])
 
-    def bearing_to(self, p: Point, index: int) -> float:
-        """Compass bearing from ``p`` to waypoint ``index``."""
-        w = self.points[index]
-        return bearing_deg(w[0] - p[0], w[1] - p[1])
-
     def leg_bearing(self, index: int) -> float:
         """Bearing of the leg that ends at waypoint ``index`` (index ≥ 1)."""
         a, b = self.points[index - 1], self.points[index]
         return bearing_deg(b[0] - a[0], b[1] - a[1])
-
-    def turn_at(self, index: int) -> float:
-        """Signed turn at an inner waypoint (> 0 = right), 0 at the start and the goal."""
-        if index <= 0 or index >= self.last_index:
-            return 0.0
-        return wrap180(self.leg_bearing(index + 1) - self.leg_bearing(index))
-
-    def advance(self, p: Point, index: int, pass_radius_m: float) -> int:
-        """The waypoint to steer to next, given the current one.
-
-        Moves on while the current target is inside ``pass_radius_m`` or the user is already past
-        it along its leg (the projection on the leg ending at it lies beyond its end). Never moves
-        past the goal, never moves backwards.
-        """
-        i = max(1, index) if len(self.points) > 1 else 0
-        while i < self.last_index:
-            if self.distance_to(p, i) <= pass_radius_m:
-                i += 1
-                continue
-            u, _ = project_to_segment(p, self.points[i - 1], self.points[i])
-            if u >= 1.0:
-                i += 1
-                continue
-            break
-        return i
 
     def locate(self, p: Point, s_from_m: float, window_m: float) -> tuple[float, float]:
         """Arc length and signed cross-track distance of ``p`` on the route near progress ``s_from_m``.
@@ -145,6 +115,24 @@ class RouteGeometry:
                 side = -1.0 if cross > 0 else 1.0
                 best = (d, self.cum_m[i] + uc * seg, side * d)
         return best[1], best[2]
+
+    def progress(
+        self, p: Point, s_from_m: float, window_m: float, pass_radius_m: float
+    ) -> tuple[float, float, int]:
+        """Progress of a walker at ``p``: ``(s, cross_track, next_index)``; the one rule guidance uses.
+
+        ``s`` is the arc length :meth:`locate` finds near ``s_from_m`` (within ``window_m``), never
+        less than ``s_from_m``: progress does not go backwards. The next waypoint is the first
+        strictly ahead of ``s``; standing within ``pass_radius_m`` of it counts as having reached
+        it, so the leg after it is the one to follow. Never past the goal.
+        """
+        s, xt = self.locate(p, s_from_m, window_m)
+        s = max(s_from_m, s)
+        k = self.index_after(s)
+        if k < self.last_index and self.distance_to(p, k) <= pass_radius_m:
+            s = max(s, self.cum_m[k])  # standing on the waypoint: the next leg is the one to follow
+            k = self.index_after(s)
+        return s, xt, k
 
     def point_at(self, s_m: float) -> Point:
         """The point of the polyline at arc length ``s_m`` (clamped to the route)."""

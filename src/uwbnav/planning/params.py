@@ -86,13 +86,6 @@ class PlanningParams:
         "this far away (UWB fixes scatter ~0.1–0.3 m, so a fix against a wall is common); further is "
         "reported as unreachable rather than guessed.",
     )
-    waypoint_reached_m: float = tunable(
-        0.35,
-        "m",
-        0.05,
-        2.0,
-        "a waypoint counts as passed within this distance: about 3× the UWB RMSE of the paper (11.9 cm).",
-    )
     min_waypoint_spacing_m: float = tunable(
         0.3,
         "m",

@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from uwbnav.errors import PlanError
-from uwbnav.frames import bearing_deg
 from uwbnav.planning.dstar_lite import DStarLite
 from uwbnav.planning.grid import Cell, OccupancyGrid
 from uwbnav.planning.inflation import clearance_m, cost_multipliers, safety_band
@@ -50,25 +49,6 @@ class PlanResult:
         }
 
 
-@dataclass(frozen=True, slots=True)
-class WaypointInfo:
-    """Where to head next: waypoint ``index`` of the route at ``(x_m, y_m)``.
-
-    ``bearing_deg`` is the compass bearing from the walker to it (0 = map +y, clockwise),
-    ``remaining_m`` the distance to the goal along the route, ``off_route_m`` the walker's
-    distance from the route polyline.
-    """
-
-    index: int
-    x_m: float
-    y_m: float
-    distance_m: float
-    bearing_deg: float
-    remaining_m: float
-    off_route_m: float
-    is_goal: bool
-
-
 class RoutePlanner:
     """Plans walker routes on a :class:`NavMap` with clearance and a wall-distance cost."""
 
@@ -81,7 +61,6 @@ class RoutePlanner:
         self._goal_note = ""
         self._start_xy: XY | None = None
         self.route: PlanResult | None = None
-        self._progress = 1
 
     def _set_map(self, navmap: NavMap) -> None:
         self.navmap = navmap
@@ -190,46 +169,6 @@ class RoutePlanner:
             return n, self.plan(self._start_xy, self._goal_xy)
         return n, self.move_start(self._start_xy)
 
-    # -- guidance -------------------------------------------------------------------------------
-
-    def next_waypoint(self, xy: XY) -> WaypointInfo:
-        """Distance and compass bearing from ``xy`` to the next waypoint of the current route.
-
-        Progress only moves forward: a waypoint is passed when the walker comes within
-        ``waypoint_reached_m`` of it or is nearer a later segment of the route.
-        """
-        route = self.route
-        if route is None or not route.reachable or not route.waypoints_xy:
-            raise PlanError("no route planned: call plan() first")
-        wps = route.waypoints_xy
-        last = len(wps) - 1
-        if last == 0:
-            k = 0
-        else:
-            k = max(1, min(self._progress, last))
-            # Nearest segment from the current one on (a few ahead: a walker does not teleport).
-            best_j, best_d = k - 1, math.inf
-            for j in range(k - 1, min(last, k + 3)):
-                d = _point_segment_dist(xy, wps[j], wps[j + 1])
-                if d < best_d - 1e-9:
-                    best_j, best_d = j, d
-            k = max(k, best_j + 1)
-            while k < last and math.dist(xy, wps[k]) < self.params.waypoint_reached_m:
-                k += 1
-            self._progress = k
-        tx, ty = wps[k]
-        dist = math.dist(xy, (tx, ty))
-        off = min(
-            (_point_segment_dist(xy, wps[j], wps[j + 1]) for j in range(max(0, k - 1), last)),
-            default=dist,
-        )
-        remaining = dist + polyline_length(wps[k:])
-        return WaypointInfo(
-            index=k, x_m=tx, y_m=ty, distance_m=dist,
-            bearing_deg=bearing_deg(tx - xy[0], ty - xy[1]) if dist > 0 else 0.0,
-            remaining_m=remaining, off_route_m=off, is_goal=k == last,
-        )  # fmt: skip
-
     # -- helpers ----------------------------------------------------------------------------------
 
     def _snap(self, xy: XY, what: str) -> tuple[Cell, str] | str:
@@ -308,23 +247,12 @@ class RoutePlanner:
             goal_xy=path_xy[-1],
         )
         self.route = result
-        self._progress = 1
         return result
 
     def _unreachable(self, note: str, start_xy: XY, goal_xy: XY, expanded: int = 0) -> PlanResult:
         result = PlanResult([], [], 0.0, expanded, False, note, start_xy, goal_xy)
         self.route = result
         return result
-
-
-def _point_segment_dist(p: XY, a: XY, b: XY) -> float:
-    ax, ay = a
-    dx, dy = b[0] - ax, b[1] - ay
-    L2 = dx * dx + dy * dy
-    if L2 == 0:
-        return math.dist(p, a)
-    t = max(0.0, min(1.0, ((p[0] - ax) * dx + (p[1] - ay) * dy) / L2))
-    return math.dist(p, (ax + t * dx, ay + t * dy))
 
 
 def validate_map(navmap: NavMap, params: PlanningParams | None = None) -> list[str]:
