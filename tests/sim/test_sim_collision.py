@@ -52,7 +52,7 @@ def test_clearance() -> None:
 
 
 def test_optimal_length_stops_at_the_arrival_circle() -> None:
-    from uwbnav.sim.trial import path_length_to_circle
+    from uwbnav.sim.trip import path_length_to_circle
 
     path = [(0.0, 0.0), (4.0, 0.0), (4.0, 3.0)]
     assert path_length_to_circle(path, (4.0, 3.0), 1.0) == pytest.approx(6.0)

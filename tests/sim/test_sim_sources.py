@@ -40,7 +40,7 @@ async def test_person_selects_the_wanted_destination_then_starts(session: SimSes
     buttons = SimSource(session, "buttons")
     first = await asyncio.wait_for(_take(buttons, 1), 10)
     assert first[0] == ButtonEvent(first[0].t, "select", "press")
-    target = session._target
+    target = session._trip.destination
     other = next(d for d in session.navmap.destinations if d is not target)
     # each name is heard when it has been said (the speaker's own timing), then pressed on
     session.hear(Say(session.clock.now, "destination", f"{other.spoken.get('en', other.name)}."))

@@ -170,7 +170,7 @@ def test_during_trial_starting_next_to_moved_furniture_learns_of_it_as_the_trip_
     # trial 1000078 starts within the notice distance of a cell the rearrangement changed: no
     # change made once the walker sets off could come in time, so the map file is written while
     # they wait and the watcher's reload lands as the trip begins (SETTLE_S = 2 s)
-    from uwbnav.sim.trial import SETTLE_S
+    from uwbnav.sim.trip import SETTLE_S
 
     r = run_trial(TrialSpec(1000078, LAB, "rearranged", "during"))
     assert r.map_changed_t is not None

@@ -6,8 +6,12 @@ physics steps paced against the wall clock (``[sim] speed``: 1 = real time) and 
 record to the source of its kind. The simulated person hears what the daemon says through
 :meth:`SimSession.hear` — the wiring routes every ``Say`` there (:meth:`SimSession.tap_speaker`
 wraps the speaker) — and presses the buttons like a person: *select* until the wanted
-destination's name is announced, then *start*; after "arrived" (or a timeout, then *cancel*) a
+destination's name is announced, then *start*; when the trip ends (*cancel* after a timeout) a
 pause of ``[sim] pause_s`` and the next trip, until ``[sim] trips`` trips (0 = forever).
+
+Trips follow the rules of the batch (:mod:`uwbnav.sim.trip`): the person starts where a batch
+trip would, settles for the same time before the first trip, walks to destinations the same
+rule picks (from where they stand), and a trip ends the same ways, with the same timeout.
 
 Records carry the session's simulated time. At ``speed`` ≠ 1 the App must use
 :attr:`SimSession.clock` as its clock so guidance timers run in the same time as the walker.
@@ -20,23 +24,30 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
-import math
 import time
 import weakref
 from collections.abc import AsyncIterator, Callable
 from typing import Any
 
 from uwbnav.drivers.base import RecordSource
+from uwbnav.errors import MapError
 from uwbnav.records import ButtonEvent, Heading, Range, Record, Say
 from uwbnav.sim.clock import PacedClock
-from uwbnav.sim.collision import Occupancy
+from uwbnav.sim.trip import (
+    MIN_TRIP_M,
+    SETTLE_S,
+    Trip,
+    optimal_walk,
+    pick_destination,
+    sample_trip,
+    start_bearing_deg,
+    world_params,
+)
 from uwbnav.sim.walker import Walker
 from uwbnav.sim.world import PHYSICS_DT_S, SimWorld, WorldParams, make_rngs
 
 log = logging.getLogger(__name__)
 
-#: A trip that has not arrived after this long is cancelled and the next one started.
-TRIP_TIMEOUT_S = 240.0
 #: The person gives up selecting after this many presses past the list length.
 SELECT_SLACK = 2
 
@@ -60,9 +71,19 @@ class SimSession:
         lang: str = "en",
         wall: Callable[[], float] = time.monotonic,
         speech: Any = None,
+        planning: Any = None,
+        arrival_radius_m: float | None = None,
     ) -> None:
+        from uwbnav.planning import PlanningParams, RoutePlanner
+        from uwbnav.sim.trial import room_occupancy
+
         self.navmap = navmap
         self.params = params or WorldParams()
+        if arrival_radius_m is None:
+            from uwbnav.guidance import GuidanceParams
+
+            arrival_radius_m = GuidanceParams().arrival_radius_m
+        self.arrival_radius_m = float(arrival_radius_m)
         # Simulated time starts at the wall (App) clock's now, so at speed 1 they coincide.
         t0 = float(wall())
         self.clock = PacedClock(speed, t0, wall=wall)
@@ -71,9 +92,22 @@ class SimSession:
         self.lang = lang
         rng_world, rng_radio, rng_imu, rng_walker = make_rngs(seed, 4)
         self.rng = rng_world
-        occ = Occupancy.from_navmap(navmap)
-        start = self._free_point(occ)
-        walker = Walker(start[0], start[1], float(rng_walker.uniform(0, 360)), self.params.walker, rng_walker)
+        occ = room_occupancy(navmap, getattr(navmap, "path", None))
+        #: ``(start, goal) -> metres`` of a perfect walk in the room: the trips' destinations and timeouts
+        self.optimal = optimal_walk(
+            RoutePlanner(navmap, params=planning or PlanningParams()), self.arrival_radius_m
+        )
+        self._first: tuple[Any, float] | None = None
+        try:
+            start, dest, optimal_m = sample_trip(
+                rng_world, occ, occ, navmap, self.optimal, self.params.body_radius_m
+            )
+            self._first = (dest, optimal_m)
+        except MapError as e:
+            log.warning("sim: %s; the simulated person stands in the middle and makes no trip", e)
+            x0, x1, y0, y1 = occ.extent_m
+            start = ((x0 + x1) / 2, (y0 + y1) / 2)
+        walker = Walker(start[0], start[1], start_bearing_deg(rng_walker), self.params.walker, rng_walker)
         anchors = list(navmap.anchors)
         self.world = SimWorld(
             occ, anchors, walker, self.params, radio_rng=rng_radio, imu_rng=rng_imu, t0=t0, speech=speech
@@ -82,12 +116,14 @@ class SimSession:
         self.queues: dict[str, asyncio.Queue[Record]] = {}
         self.trips_done = 0
         self.collisions = 0
+        #: how each trip ended, in order (:data:`uwbnav.sim.trip.OUTCOMES`)
+        self.outcomes: list[str] = []
         self._task: asyncio.Task[None] | None = None
-        self._trip_state = "pause"
-        self._next_trip_t = t0 + 2.0
-        self._target: Any = None
+        self._trip_state = "pause" if self._first is not None else "finished"
+        self._next_trip_t = t0 + SETTLE_S
+        self._trip: Trip | None = None
+        self._no_route = False
         self._presses = 0
-        self._trip_t0 = 0.0
         self._pending_buttons: list[tuple[float, str]] = []
 
     @classmethod
@@ -103,15 +139,7 @@ class SimSession:
 
                 navmap = load_map(cfg.map.path)
             from uwbnav.daemon.wiring import build_speech_channel
-            from uwbnav.sim.person import person
 
-            planning = cfg.params.get("planning") if hasattr(cfg, "params") else None
-            params = WorldParams(
-                walker=person(str(cfg.sim.person)),
-                tag_height_m=float(cfg.uwb.tag_height_m) or 1.7,
-                body_radius_m=float(getattr(planning, "body_radius_m", 0.25)),
-                heading_offset_deg=float(cfg.imu.heading_offset_deg),
-            )
             _SESSIONS[key] = (
                 weakref.ref(cfg),
                 cls(
@@ -120,22 +148,15 @@ class SimSession:
                     speed=float(cfg.sim.speed),
                     pause_s=float(cfg.sim.pause_s),
                     trips=int(cfg.sim.trips),
-                    params=params,
+                    params=world_params(cfg),
                     lang=str(cfg.daemon.lang),
                     wall=wall,
                     speech=build_speech_channel(cfg),
+                    planning=cfg.params["planning"],
+                    arrival_radius_m=float(cfg.params["guidance"].arrival_radius_m),
                 ),
             )
         return _SESSIONS[key][1]
-
-    def _free_point(self, occ: Occupancy) -> tuple[float, float]:
-        x0, x1, y0, y1 = occ.extent_m
-        need = self.params.body_radius_m + 0.25
-        for _ in range(5000):
-            x, y = float(self.rng.uniform(x0, x1)), float(self.rng.uniform(y0, y1))
-            if occ.clearance_m(x, y, need + 0.1) >= need:
-                return (x, y)
-        return ((x0 + x1) / 2, (y0 + y1) / 2)
 
     # ------------------------------------------------------------------ speech in
 
@@ -149,15 +170,14 @@ class SimSession:
     def _on_heard(self, say: Say) -> None:
         """The person heard a phrase to its end: the selection part of a trip reacts to it."""
         t = say.t
-        if self._trip_state == "selecting" and say.command == "destination" and self._target is not None:
+        if self._trip_state == "selecting" and say.command == "destination" and self._trip is not None:
             from uwbnav.guidance.selector import spoken_name
 
-            wanted = spoken_name(self._target, self.lang)
+            wanted = spoken_name(self._trip.destination, self.lang)
             delay = float(self.rng.uniform(0.5, 1.5))
             if wanted.lower() in say.text.lower():
                 self._pending_buttons.append((t + delay, "start"))
                 self._trip_state = "navigating"
-                self._trip_t0 = t
                 self.world.walker.mode = "standing"
             elif self._presses < len(self.navmap.destinations) + SELECT_SLACK:
                 self._pending_buttons.append((t + delay, "select"))
@@ -166,7 +186,7 @@ class SimSession:
                 self._trip_state = "pause"
                 self._next_trip_t = t + self.pause_s
         if say.command in ("no_route", "no_destination") and self._trip_state == "navigating":
-            self._end_trip(t, "no route")
+            self._no_route = True
 
     def tap_speaker(self, speaker: Any) -> Any:
         """A speaker that lets the simulated person hear each ``Say`` before ``speaker`` voices it."""
@@ -209,6 +229,7 @@ class SimSession:
         prev = self.world.walker.xy
         recs = self.world.advance(t)
         self.clock.set(t)
+        self._trips(t)  # a collision ends the trip under way, as in a batch
         if self.world.collision is not None:
             # A person who bumps into a table stops there; the world keeps going.
             self.collisions += 1
@@ -216,7 +237,6 @@ class SimSession:
             self.world.walker.x_m, self.world.walker.y_m = prev
             self.world.walker.mode = "stopped"
             self.world.collision = None
-        self._trips(t)
         for rec in recs:
             self._put(
                 "uwb" if isinstance(rec, Range) else "imu" if isinstance(rec, Heading) else "other", rec
@@ -224,6 +244,8 @@ class SimSession:
         due = [b for b in self._pending_buttons if b[0] <= t]
         self._pending_buttons = [b for b in self._pending_buttons if b[0] > t]
         for bt, name in due:
+            if name == "start" and self._trip is not None and self._trip.started_t is None:
+                self._trip.start(bt, self.world)  # the trip's clock runs from the start button
             self._put("buttons", ButtonEvent(bt, name, "press"))
 
     def _put(self, kind: str, rec: Record) -> None:
@@ -240,26 +262,35 @@ class SimSession:
             if self.trips_limit and self.trips_done >= self.trips_limit:
                 self._trip_state = "finished"
                 return
-            dests = [
-                d for d in self.navmap.destinations if math.hypot(d.x_m - w.x_m, d.y_m - w.y_m) > 1.5
-            ] or list(self.navmap.destinations)
-            if not dests:
+            if self._first is not None:
+                got, self._first = self._first, None  # drawn with the start, as in a batch
+            else:
+                got = pick_destination(self.rng, w.xy, list(self.navmap.destinations), self.optimal)
+            if got is None:
+                log.warning(
+                    "sim: no destination %.1f m or more away is reachable from (%.2f, %.2f)",
+                    MIN_TRIP_M,
+                    *w.xy,
+                )
                 self._trip_state = "finished"
                 return
-            self._target = dests[int(self.rng.integers(len(dests)))]
+            self._trip = Trip(got[0], got[1], self.arrival_radius_m)
+            self._no_route = False
             self._presses = 1
             self._trip_state = "selecting"
             self._pending_buttons.append((t, "select"))
-        elif self._trip_state == "navigating":
-            if w.done:
-                self._end_trip(t, "arrived")
-            elif t - self._trip_t0 > TRIP_TIMEOUT_S:
+        elif self._trip_state == "navigating" and self._trip is not None:
+            ended = self._trip.ended(t, self.world, no_route=self._no_route)
+            if ended == "timeout":
                 self._pending_buttons.append((t, "cancel"))
-                self._end_trip(t, "timeout")
+            if ended is not None:
+                self._end_trip(t, ended)
 
     def _end_trip(self, t: float, why: str) -> None:
         self.trips_done += 1
-        log.info("sim: trip %d to %s ended: %s", self.trips_done, getattr(self._target, "name", "?"), why)
+        self.outcomes.append(why)
+        name = getattr(self._trip.destination, "name", "?") if self._trip is not None else "?"
+        log.info("sim: trip %d to %s ended: %s", self.trips_done, name, why)
         self._trip_state = "pause"
         self._next_trip_t = t + self.pause_s
         self.world.walker.mode = "standing"

@@ -10,17 +10,20 @@ daemon's positioning, planning and guidance code. Each control step (:data:`STEP
 3. every ``Say`` it returns reaches the walker's ears (and the trial's log, with the true and
    estimated positions at that instant).
 
-A trip starts after the user has stood still for :data:`SETTLE_S` (the filter converges, as on
-the helmet after the ready beep), with the start button (``navigate_to``). It ends when the walker
-is told "arrived", when the body touches an obstacle, or at the timeout.
+Where a trip starts, where it goes, its timeout and how it ends are the rules of
+:mod:`uwbnav.sim.trip`, the same for the live ``sim`` backend: the user stands still for
+:data:`~uwbnav.sim.trip.SETTLE_S` (the filter converges, as on the helmet after the ready beep),
+then the trip starts (``navigate_to``: the batch does not model choosing with the buttons). It
+ends when the walker is told "arrived", when the body touches an obstacle, when the daemon finds
+no route, or at the timeout.
 
 Success (the issue's definition): "arrived" said, the true position then within the arrival
-radius (plus :data:`ARRIVAL_SLACK_M` for the tag's own error), before the timeout, no collision.
+radius (plus :data:`~uwbnav.sim.trip.ARRIVAL_SLACK_M` for the tag's own error), before the
+timeout, no collision.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 import random
 import shutil
@@ -34,29 +37,25 @@ import numpy as np
 
 from uwbnav.records import Fix, Route, Say, Status
 from uwbnav.sim.collision import Occupancy
-from uwbnav.sim.person import person
+from uwbnav.sim.trip import (
+    SETTLE_S,
+    Trip,
+    optimal_walk,
+    sample_trip,
+    start_bearing_deg,
+    trip_timeout_s,
+    world_params,
+)
 from uwbnav.sim.walker import Walker
-from uwbnav.sim.world import SimWorld, WorldParams, make_rngs
+from uwbnav.sim.world import SimWorld, make_rngs
 
 #: Control step: the navigator is fed and ticked this often (its own grid is 0.1 s).
 STEP_S = 0.05
-#: Standing still before pressing start: 2 s gives the filter ~16 ranges.
-SETTLE_S = 2.0
-#: The true position may be this far outside the arrival radius when "arrived" is said: that is
-#: the tag's positioning error, not a guidance failure.
-ARRIVAL_SLACK_M = 0.3
-#: Timeout: a fixed allowance plus seconds per metre of the optimal path (0.4 m/s walker, turns).
-TIMEOUT_BASE_S = 45.0
-TIMEOUT_PER_M_S = 6.0
-#: Starts are drawn with at least this much room around the body (a person stands somewhere sane).
-START_CLEARANCE_M = 0.25
 #: Rearranged "during": the map file changes, at the latest, when the walker gets this close (plus
 #: the map watcher's latency in walking) to a cell the rearrangement changed. The premise of the
 #: scenario is that the system learns of the change while the user walks, in time; furniture
 #: that moves onto the user's path before the system can know is not a guidance failure.
 CHANGE_NOTICE_M = 1.5
-#: Destinations closer than this to the start are not a trip.
-MIN_TRIP_M = 2.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -253,69 +252,6 @@ def room_occupancy(navmap: Any, layout: Any = None) -> Occupancy:
     return occ.with_layout_heights(layout) if layout is not None else occ
 
 
-# ---------------------------------------------------------------------- sampling a trip
-
-
-def sample_trip(
-    rng: np.random.Generator,
-    world_occ: Occupancy,
-    map_occ: Occupancy,
-    navmap: Any,
-    optimal: Callable[[tuple[float, float], tuple[float, float]], float | None],
-    body_radius_m: float,
-) -> tuple[tuple[float, float], Any, float]:
-    """A random start (free with room to stand in the world and on the map) and destination."""
-    x0, x1, y0, y1 = world_occ.extent_m
-    dests = list(navmap.destinations)
-    if not dests:
-        from uwbnav.errors import MapError
-
-        raise MapError(f"{getattr(navmap, 'path', 'map')}: no destinations to walk to")
-    need = body_radius_m + START_CLEARANCE_M
-    for _ in range(2000):
-        x = float(rng.uniform(x0, x1))
-        y = float(rng.uniform(y0, y1))
-        if world_occ.clearance_m(x, y, need + 0.1) < need or map_occ.clearance_m(x, y, need + 0.1) < need:
-            continue
-        order = rng.permutation(len(dests))
-        for i in order:
-            d = dests[int(i)]
-            if math.hypot(d.x_m - x, d.y_m - y) < MIN_TRIP_M:
-                continue
-            length = optimal((x, y), (d.x_m, d.y_m))
-            if length is not None:
-                return (x, y), d, length
-    from uwbnav.errors import MapError
-
-    raise MapError("could not find a free start with a reachable destination in 2000 tries")
-
-
-def path_length_to_circle(path_xy: Any, goal_xy: tuple[float, float], radius_m: float) -> float:
-    """Length of a polyline from its start until it first enters the circle around the goal.
-
-    That is what a perfect walker walks before "arrived": the fair optimum for the path ratio.
-    """
-    pts = [(float(p[0]), float(p[1])) for p in path_xy]
-    if not pts:
-        return 0.0
-    gx, gy = goal_xy
-    if math.hypot(pts[0][0] - gx, pts[0][1] - gy) <= radius_m:
-        return 0.0
-    total = 0.0
-    for (x0, y0), (x1, y1) in itertools.pairwise(pts):
-        seg = math.hypot(x1 - x0, y1 - y0)
-        if math.hypot(x1 - gx, y1 - gy) <= radius_m and seg > 0:
-            # Solve |p0 + s·(p1 − p0) − g| = r for the first s in [0, 1].
-            dx, dy = (x1 - x0) / seg, (y1 - y0) / seg
-            fx, fy = x0 - gx, y0 - gy
-            b = fx * dx + fy * dy
-            c = fx * fx + fy * fy - radius_m * radius_m
-            s = -b - math.sqrt(max(0.0, b * b - c))
-            return total + max(0.0, min(seg, s))
-        total += seg
-    return total
-
-
 # ---------------------------------------------------------------------- the trip
 
 
@@ -327,10 +263,8 @@ def run_trial(spec: TrialSpec, *, timeout_s: float | None = None) -> TrialResult
     # a fifth stream for the install survey leaves the first four as they were without one
     rng_world, rng_radio, rng_imu, rng_walker, rng_survey = make_rngs(spec.seed, 5)
     base_cfg = _sim_config(spec.map_path, spec.config_path)
-    planning = base_cfg.params.get("planning")
-    body_radius_m = float(getattr(planning, "body_radius_m", 0.25))
-    tag_height_m = float(base_cfg.uwb.tag_height_m) or 1.7
-    heading_offset_deg = float(base_cfg.imu.heading_offset_deg)
+    planning = base_cfg.params["planning"]
+    params = world_params(base_cfg, spec.person)
 
     with tempfile.TemporaryDirectory(prefix="uwbnav-sim-") as tmp:
         world_map = load_map(spec.map_path)
@@ -354,30 +288,12 @@ def run_trial(spec: TrialSpec, *, timeout_s: float | None = None) -> TrialResult
         nav = build_daemon(cfg)
         world_occ = room_occupancy(world_map, moved if moved is not None else Path(spec.map_path))
         map_occ = Occupancy.from_navmap(nav.navmap)
-
-        truth_planner = (
-            RoutePlanner(world_map, params=planning) if planning is not None else RoutePlanner(world_map)
-        )
-
-        guidance = base_cfg.params.get("guidance")
-        arrival_radius_m = float(getattr(guidance, "arrival_radius_m", 1.0))
-
-        def optimal(a: tuple[float, float], b: tuple[float, float]) -> float | None:
-            res = truth_planner.plan(a, b)
-            if not res.reachable:
-                return None
-            return path_length_to_circle(res.path_xy or res.waypoints_xy, b, arrival_radius_m)
-
+        arrival_radius_m = float(nav.guide.params.arrival_radius_m)
+        optimal = optimal_walk(RoutePlanner(world_map, params=planning), arrival_radius_m)
         start, dest, optimal_m = sample_trip(
-            rng_world, world_occ, map_occ, nav.navmap, optimal, body_radius_m
+            rng_world, world_occ, map_occ, nav.navmap, optimal, params.body_radius_m
         )
-        params = WorldParams(
-            walker=person(spec.person),
-            tag_height_m=tag_height_m,
-            body_radius_m=body_radius_m,
-            heading_offset_deg=heading_offset_deg,
-        )
-        walker = Walker(start[0], start[1], float(rng_walker.uniform(0, 360)), params.walker, rng_walker)
+        walker = Walker(start[0], start[1], start_bearing_deg(rng_walker), params.walker, rng_walker)
         anchors = list(world_map.anchors)
         world = SimWorld(
             world_occ,
@@ -388,11 +304,18 @@ def run_trial(spec: TrialSpec, *, timeout_s: float | None = None) -> TrialResult
             imu_rng=rng_imu,
             speech=build_speech_channel(cfg),
         )
+        trip = Trip(
+            dest,
+            optimal_m,
+            arrival_radius_m,
+            limit_s=timeout_s if timeout_s is not None else trip_timeout_s(optimal_m),
+        )
         if spec.calibrated:
-            nav.positioner.calibration = _install_calibration(world, nav.navmap, tag_height_m, rng_survey)
+            nav.positioner.calibration = _install_calibration(
+                world, nav.navmap, params.tag_height_m, rng_survey
+            )
         if getattr(cfg.uwb, "anchor_select", "bridge") == "map":  # the bridge option (docs/positioning.md)
             world.anchor_request = lambda: nav.positioner.preferred_anchors()
-        limit = timeout_s if timeout_s is not None else TIMEOUT_BASE_S + TIMEOUT_PER_M_S * optimal_m
         change: _MapChangePlan | None = None
         if spec.map_update == "during" and moved is not None:
             from uwbnav.daemon.mapwatch import MapWatcher
@@ -409,7 +332,7 @@ def run_trial(spec: TrialSpec, *, timeout_s: float | None = None) -> TrialResult
                 # the watcher needs up to two polls (change seen, then settled) before it reloads
                 notice_m=CHANGE_NOTICE_M + walker.speed_mps * 2.0 * watch_s,
             )
-        result = _run(spec, nav, world, dest, optimal_m, limit, change)
+        result = _run(spec, nav, world, trip, change)
         result.map_occ = map_occ
         return result
 
@@ -472,21 +395,15 @@ def _rearrange(spec: TrialSpec, rng: np.random.Generator, out_dir: Path) -> tupl
 
 
 def _run(
-    spec: TrialSpec,
-    nav: Any,
-    world: SimWorld,
-    dest: Any,
-    optimal_m: float,
-    limit_s: float,
-    change: _MapChangePlan | None,
+    spec: TrialSpec, nav: Any, world: SimWorld, trip: Trip, change: _MapChangePlan | None
 ) -> TrialResult:
     walker = world.walker
+    dest = trip.destination
     says: list[Spoken] = []
     fixes: list[tuple[float, float, float, bool]] = []
     routes: list[Route] = []
     statuses: list[Status] = []
     est: list[tuple[float, float] | None] = [None]
-    arrival_radius_m = float(getattr(getattr(nav.guide, "params", None), "arrival_radius_m", 1.0))
 
     def handle(outs: list[Any]) -> None:
         for o in outs:
@@ -503,19 +420,14 @@ def _run(
                 statuses.append(o)
 
     t = 0.0
-    started_t: float | None = None
-    walked_at_start = 0.0
     map_changed_t: float | None = None
-    outcome = "timeout"
-    arrival_error: float | None = None
     while True:
         t = round(t + STEP_S, 6)
         for rec in world.advance(t):
             handle(nav.feed(rec))
         handle(nav.tick(t))
-        if started_t is None and t >= SETTLE_S:
-            started_t = t
-            walked_at_start = walker.walked_m
+        if trip.started_t is None and t >= SETTLE_S:
+            trip.start(t, world)
             handle(nav.navigate_to(t, dest.name))
         if world.collision is not None:
             outcome = "collision"
@@ -523,8 +435,8 @@ def _run(
         if change is not None and map_changed_t is None:
             if change.written_t is None and (
                 change.near(walker.xy)
-                if started_t is None
-                else change.due(walker.walked_m - walked_at_start, walker.xy)
+                if trip.started_t is None
+                else change.due(trip.walked_m(world), walker.xy)
             ):
                 change.write()
                 change.written_t = t
@@ -535,18 +447,12 @@ def _run(
                 if got is not None and got.accepted:
                     map_changed_t = t
                     handle(nav.reload_map(t, got.navmap))
-        if started_t is not None:
-            if walker.done:
-                arrival_error = world.true_distance_to(dest.x_m, dest.y_m)
-                outcome = "arrived" if arrival_error <= arrival_radius_m + ARRIVAL_SLACK_M else "arrived_far"
-                break
-            if any(r.reason == "unreachable" for r in routes[-1:]):
-                outcome = "no_route"
-                break
-            if t - started_t > limit_s:
-                outcome = "timeout"
-                break
-    walked = walker.walked_m - walked_at_start
+        ended = trip.ended(t, world, no_route=any(r.reason == "unreachable" for r in routes[-1:]))
+        if ended is not None:
+            outcome = ended
+            break
+    walked = trip.walked_m(world)
+    optimal_m = trip.optimal_m
     col = world.collision
     return TrialResult(
         seed=spec.seed,
@@ -558,11 +464,11 @@ def _run(
         success=outcome == "arrived",
         outcome=outcome,
         collision=col is not None,
-        time_s=t - (started_t if started_t is not None else t),
+        time_s=trip.elapsed_s(t),
         walked_m=walked,
         optimal_m=optimal_m,
         path_ratio=walked / optimal_m if optimal_m > 0 else math.nan,
-        arrival_error_m=arrival_error,
+        arrival_error_m=trip.arrival_error_m,
         says=says,
         track=list(world.track),
         fixes=fixes,
@@ -573,7 +479,7 @@ def _run(
         counters=dict(world.radio.counters),
         person=spec.person,
         speed_mps=walker.speed_mps,
-        heard=sum(1 for h in world.heard if h.t >= (started_t if started_t is not None else 0.0)),
+        heard=sum(1 for h in world.heard if h.t >= (trip.started_t if trip.started_t is not None else 0.0)),
         world=world.occupancy,
         anchors=[(a.id, a.x_m, a.y_m) for a in world.anchors],
     )
