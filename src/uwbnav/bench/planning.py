@@ -31,9 +31,10 @@ from uwbnav.planning.grid import OccupancyGrid
 from uwbnav.planning.inflation import inflate
 from uwbnav.planning.layout import Layout
 from uwbnav.planning.navmap import NavMap
+from uwbnav.planning.params import PlanningParams
 
 REPO = Path(__file__).resolve().parents[3]
-BODY_RADIUS_M = 0.25
+BODY_RADIUS_M = PlanningParams().body_radius_m  # the walker's body, declared once
 
 
 def _lab_layout() -> Layout:

@@ -408,6 +408,7 @@ def config_from_dict(doc: dict[str, Any], path: str | Path = "<config>", *, raw_
         params_obj = _build_params(name, doc.get(name, {}), p)
         if params_obj is not None:
             params[name] = params_obj
+    _one_body_radius(params, doc, p)
     cfg = Config(p, sections, params, raw_sha256)
     _cross_check(cfg)
     return cfg
@@ -431,6 +432,28 @@ def _build_params(section: str, body: dict[str, Any], p: Path) -> Any:
         raise ConfigError(f"{p}: {e}") from e
     except (TypeError, ValueError) as e:
         raise ConfigError(f"{p}: [{section}]: {e}") from e
+
+
+def _one_body_radius(params: dict[str, Any], doc: Mapping[str, Any], p: Path) -> None:
+    """The walker's body has one radius: ``planning.body_radius_m``; guidance gets the same value.
+
+    ``guidance.body_radius_m`` may be left out (it follows planning) or repeat planning's value;
+    a different one is an error rather than a route and a safety check sized for two bodies.
+    """
+    plan, guide = params.get("planning"), params.get("guidance")
+    if plan is None or guide is None or not hasattr(guide, "body_radius_m"):
+        return
+    given = doc.get("guidance", {}).get("body_radius_m")
+    if given is not None and given != plan.body_radius_m:
+        raise ConfigError(
+            f"{p}: guidance.body_radius_m = {given!r} differs from planning.body_radius_m = "
+            f"{plan.body_radius_m!r}: the body has one radius; set it as planning.body_radius_m"
+        )
+    if guide.body_radius_m != plan.body_radius_m:
+        try:
+            params["guidance"] = dataclasses.replace(guide, body_radius_m=plan.body_radius_m)
+        except ValueError as e:  # ConfigError: outside the range guidance can work with
+            raise ConfigError(f"{p}: planning.body_radius_m = {plan.body_radius_m!r}: {e}") from e
 
 
 def _cross_check(cfg: Config) -> None:

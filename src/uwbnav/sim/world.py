@@ -21,6 +21,7 @@ import numpy as np
 
 from uwbnav.anchors import Anchor
 from uwbnav.drivers.speech.channel import Played, SpeechChannel
+from uwbnav.planning.params import PlanningParams
 from uwbnav.records import Heading, Range, Record, Say
 from uwbnav.sim.collision import Occupancy, body_collides
 from uwbnav.sim.imu import Imu, ImuParams
@@ -30,6 +31,9 @@ from uwbnav.sim.walker import Walker, WalkerParams
 #: The host sends the bridge its anchor list at most this often (a short serial line; the
 #: estimate moves a few cm in between).
 ANCHOR_REQUEST_S = 0.25
+
+#: Unless told otherwise, the body is the planner's (``planning.body_radius_m``), declared there once.
+_BODY_RADIUS_M = PlanningParams().body_radius_m
 
 #: Physics step. 20 ms moves a fast walker 2 cm, a fifth of a map cell, so no collision with a
 #: single cell is stepped over, and turns at 70°/s advance 1.4° a step.
@@ -44,7 +48,8 @@ class WorldParams:
     imu: ImuParams = field(default_factory=ImuParams)
     walker: WalkerParams = field(default_factory=WalkerParams)
     tag_height_m: float = 1.7  # helmet-mounted tag
-    body_radius_m: float = 0.25
+    #: the body circle for collisions: the planner's one value (:func:`uwbnav.sim.trip.world_params`)
+    body_radius_m: float = _BODY_RADIUS_M
     heading_offset_deg: float = 0.0  # what the daemon's config adds to the raw yaw
 
 
