@@ -14,6 +14,8 @@ Two tiers, as in Nav2's inflation layer (lethal / inscribed, then a decaying cos
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy import ndimage
 
@@ -35,10 +37,13 @@ def clearance_m(blocked: np.ndarray, resolution_m: float) -> np.ndarray:
     return np.where(blocked, 0.0, edt * resolution_m - 0.5 * resolution_m)
 
 
+def _within(blocked: np.ndarray, clear_m: np.ndarray, radius_m: float) -> np.ndarray:
+    return np.asarray(blocked, dtype=bool) | (clear_m < radius_m - 1e-9)
+
+
 def inflate(blocked: np.ndarray, resolution_m: float, body_radius_m: float) -> np.ndarray:
     """Obstacles plus every cell whose centre is closer than ``body_radius_m`` to one."""
-    clear = clearance_m(blocked, resolution_m)
-    return np.asarray(blocked, dtype=bool) | (clear < body_radius_m - 1e-9)
+    return _within(blocked, clearance_m(blocked, resolution_m), body_radius_m)
 
 
 def cost_multipliers(clear_m: np.ndarray, params: PlanningParams) -> np.ndarray:
@@ -60,12 +65,24 @@ def safety_band(clear_m: np.ndarray, params: PlanningParams) -> np.ndarray:
     )
 
 
-def walker_grid(
-    blocked: np.ndarray, resolution_m: float, params: PlanningParams
-) -> tuple[np.ndarray, np.ndarray]:
-    """``(inflated, multipliers)`` for a raw obstacle grid: what :class:`RoutePlanner` searches."""
+@dataclass(frozen=True, eq=False)
+class WalkerGrid:
+    """What :class:`~uwbnav.planning.RoutePlanner` searches, from a raw obstacle grid.
+
+    ``inflated`` is the zone a route never enters (obstacles and everything closer than
+    ``lethal_radius_m``): the status page draws exactly this zone, live and in replay.
+    """
+
+    clearance_m: np.ndarray  # metres from each cell centre to the nearest obstacle edge
+    inflated: np.ndarray  # bool: closed to the walker's centre (lethal)
+    band: np.ndarray  # bool: free cells in the safety band
+    cost: np.ndarray  # step-cost multiplier (1 in the lethal zone and beyond the wall-cost range)
+
+
+def walker_grid(blocked: np.ndarray, resolution_m: float, params: PlanningParams) -> WalkerGrid:
+    """The lethal zone, the safety band and the step costs of a raw obstacle grid."""
     clear = clearance_m(blocked, resolution_m)
-    inflated = np.asarray(blocked, dtype=bool) | (clear < params.lethal_radius_m - 1e-9)
-    mult = cost_multipliers(clear, params)
-    mult[inflated] = 1.0
-    return inflated, mult
+    inflated = _within(blocked, clear, params.lethal_radius_m)
+    cost = cost_multipliers(clear, params)
+    cost[inflated] = 1.0
+    return WalkerGrid(clear, inflated, safety_band(clear, params) & ~inflated, cost)

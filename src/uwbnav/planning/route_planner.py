@@ -16,7 +16,7 @@ import numpy as np
 from uwbnav.errors import PlanError
 from uwbnav.planning.dstar_lite import DStarLite
 from uwbnav.planning.grid import Cell, OccupancyGrid
-from uwbnav.planning.inflation import clearance_m, cost_multipliers, safety_band
+from uwbnav.planning.inflation import walker_grid
 from uwbnav.planning.navmap import NavMap
 from uwbnav.planning.params import PlanningParams
 from uwbnav.planning.waypoints import polyline_length, simplify
@@ -65,19 +65,17 @@ class RoutePlanner:
     def _set_map(self, navmap: NavMap) -> None:
         self.navmap = navmap
         p = self.params
-        blocked = np.asarray(navmap.grid, dtype=bool)
+        grid = walker_grid(np.asarray(navmap.grid, dtype=bool), navmap.resolution_m, p)
         #: Metres from each cell centre to the nearest obstacle edge (0 inside obstacles).
-        self.clearance: np.ndarray = clearance_m(blocked, navmap.resolution_m)
+        self.clearance: np.ndarray = grid.clearance_m
         #: True where the walker's centre may not be: obstacles and their inflation (lethal): the
         #: body radius plus the passage margin, so no route squeezes through a gap guidance
-        #: cannot steer a person through.
-        self.inflated: np.ndarray = blocked | (self.clearance < p.lethal_radius_m - 1e-9)
+        #: cannot steer a person through. The status page draws this zone.
+        self.inflated: np.ndarray = grid.inflated
         #: Free cells in the safety band: open, but only where the room leaves no other way.
-        self.band: np.ndarray = safety_band(self.clearance, p) & ~self.inflated
-        cost = cost_multipliers(self.clearance, p)
-        cost[self.inflated] = 1.0
+        self.band: np.ndarray = grid.band
         #: Step-cost multiplier per cell (1 = no wall cost).
-        self.cost: np.ndarray = cost
+        self.cost: np.ndarray = grid.cost
 
     def clearance_at(self, x_m: float, y_m: float) -> float:
         """Metres from the point's cell centre to the nearest obstacle edge of the current map.

@@ -75,22 +75,25 @@ def load_session(path: str | Path, *, warn: Callable[[str], None] | None = None)
 def load_map_info(
     map_path: str | Path | None = None, *, heading_offset_deg: float = 0.0, planning: Any = None
 ) -> tuple[dict[str, Any], str]:
-    """The page's map payload from a map file, drawn with the daemon's planning tunables.
+    """The page's map payload from a map file, with the zone the daemon's planner keeps out of.
 
-    ``planning`` (a :class:`~uwbnav.planning.PlanningParams`, default the defaults) and
+    The shaded zone is :func:`uwbnav.planning.inflation.walker_grid`'s lethal zone, the one the
+    live page draws (the planner's ``inflated``). ``planning`` (a
+    :class:`~uwbnav.planning.PlanningParams`, default the defaults) and
     ``heading_offset_deg`` are the values the daemon ran with: the caller reads them from its
     config. Returns ``(payload, description)``; without a map the payload is empty and the page
     fits its view to the recorded track. :raises MapError: naming the file.
     """
     if map_path is None:
         return {}, "no map"
-    from uwbnav.planning.inflation import inflate
+    from uwbnav.planning.inflation import walker_grid
     from uwbnav.planning.mapfile import load_map
     from uwbnav.planning.params import PlanningParams
 
     navmap = load_map(map_path)
     params = planning if planning is not None else PlanningParams()
-    inflated = inflate(navmap.grid, navmap.resolution_m, params.body_radius_m)
+    # The zone the live page draws: the planner's own (RoutePlanner.inflated is this function's).
+    inflated = walker_grid(navmap.grid, navmap.resolution_m, params).inflated
     return navmap_payload(navmap, inflated, heading_offset_deg=heading_offset_deg), str(map_path)
 
 
