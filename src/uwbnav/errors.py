@@ -40,33 +40,17 @@ class DeviceNotFound(DeviceError):
     """The configured device is not there (missing /dev node, wrong address, wrong chip id)."""
 
 
-class DeviceTimeout(DeviceError, TimeoutError):
-    """A device stopped answering within the expected time."""
-
-
 class UnsupportedError(UwbnavError, NotImplementedError):
     """A feature exists in the hardware but uwbnav deliberately does not drive it."""
-
-
-class PositionTimeout(UwbnavError, TimeoutError):
-    """No valid position fix arrived within the staleness limit."""
 
 
 class SpeechError(UwbnavError, RuntimeError):
     """The speech engine or audio player cannot be used."""
 
 
-class PlanError(UwbnavError):
-    """Planning failed; subclasses say why."""
+class PlanError(UwbnavError, RuntimeError):
+    """The planner was asked something it cannot answer (a replan before any plan).
 
-
-class NoPath(PlanError):
-    """The goal cannot be reached from the start on the current map."""
-
-
-class StartOccupied(PlanError):
-    """The start lies in an obstacle or its inflation and no free cell is near."""
-
-
-class GoalOccupied(PlanError):
-    """The goal lies in an obstacle or its inflation and no free cell is near."""
+    An unreachable goal is not an error: the planner returns a result saying why
+    (``PlanResult.reachable`` and ``note``) and guidance says so.
+    """

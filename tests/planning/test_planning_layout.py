@@ -73,13 +73,13 @@ def test_planning_impossible_rearrangement_raises():
         layout.rearranged(random.Random(0), attempts=3)
 
 
-def test_planning_layout_save_round_trip(tmp_path, repo_root):
-    layout = Layout.load(repo_root / "maps" / "lab" / "layout.yaml")
-    again = Layout.load(layout.save_layout(tmp_path / "layout.yaml"))
-    assert again.furniture == layout.furniture and again.destinations == layout.destinations
-    nav = load_map(again.save(tmp_path, "x"))
+def test_planning_layout_save_renders_the_map(tmp_path, repo_root):
+    src = repo_root / "maps" / "lab" / "layout.yaml"
+    layout = Layout.load(src)
+    nav = load_map(layout.save(tmp_path, "x"))
     assert (nav.grid == layout.render()).all()
-    assert load_map(tmp_path / "layout.yaml").grid.shape == (75, 75)  # a layout loads as a map too
+    assert nav.destinations == list(layout.destinations) and nav.anchors == list(layout.anchors)
+    assert load_map(src).grid.shape == (75, 75)  # a layout loads as a map too
 
 
 @pytest.mark.parametrize(

@@ -65,13 +65,6 @@ class Truth:
             float(self.y[i - 1] + w * (self.y[i] - self.y[i - 1])),
         )
 
-    def point_of(self, t: float) -> tuple[str, tuple[float, float, float]] | None:
-        """(name, xyz) of the static point the tag sat on at ``t``."""
-        for t0, t1, x, y, name in self.intervals:
-            if t0 <= t <= t1:
-                return name, (x, y, self.z_static)
-        return None
-
     z_static: float = 0.0
 
 

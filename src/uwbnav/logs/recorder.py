@@ -68,10 +68,14 @@ def dumps(obj: dict[str, Any]) -> str:
     A value JSON has no type for (a numpy scalar from a driver, a Path) is converted rather than
     raised on: one odd field must never cost the line, let alone the source that produced it.
     """
-    return json.dumps(obj, separators=(",", ":"), ensure_ascii=False, default=_json_default)
+    return json.dumps(obj, separators=(",", ":"), ensure_ascii=False, default=json_default)
 
 
-def _json_default(o: Any) -> Any:
+def json_default(o: Any) -> Any:
+    """A JSON value for what :mod:`json` has no type for: the session log's and the status page's one.
+
+    numpy scalars and arrays become numbers and lists, sets sorted lists, anything else its text.
+    """
     item = getattr(o, "item", None)  # numpy scalars and 0-d arrays
     if callable(item):
         with contextlib.suppress(Exception):
@@ -356,13 +360,6 @@ class SessionRecorder:
             log.warning("session log fsync failed: %s", e)
         finally:
             os.close(fd)
-
-    def sync_if_due(self) -> bool:
-        """Fsync when the last one is ``fsync_interval_s`` old; True if it synced."""
-        if time.monotonic() - self._last_sync >= self.fsync_interval_s:
-            self.sync()
-            return True
-        return False
 
     def enforce_cap(self) -> None:
         """Delete the oldest session files until the directory holds at most ``max_total_bytes``."""

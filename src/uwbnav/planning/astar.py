@@ -29,10 +29,6 @@ class AStar:
         self._blocked = bytearray(padded.tobytes())
         self.expanded = 0
 
-    def set_blocked(self, cell: Cell, value: bool) -> None:
-        """Change one cell."""
-        self._blocked[(cell[0] + 1) * self._w + cell[1] + 1] = 1 if value else 0
-
     def plan(self, start: Cell, goal: Cell) -> list[Cell]:
         """Shortest path (1 / √2 step costs, no corner cutting); ``[]`` if unreachable."""
         w = self._w

@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from scipy import ndimage
 
 from uwbnav.anchors import Anchor
@@ -145,40 +144,6 @@ class Layout:
         shell = NavMap(np.zeros(layout.shape, dtype=bool), res, layout.origin_xy, path=src)
         dests = parse_destinations(doc.get("destinations", []), src, shell)
         return replace(layout, destinations=tuple(dests))
-
-    def to_dict(self) -> dict[str, Any]:
-        """The YAML mapping of this layout (inverse of :meth:`from_dict`)."""
-        out: dict[str, Any] = {
-            "name": self.name,
-            "size_m": [self.width_m, self.height_m],
-            "resolution_m": self.resolution_m,
-            "origin": list(self.origin_xy),
-            "outer_wall_m": self.outer_wall_m,
-            "walls": [list(r) for r in self.walls],
-            "doors": [list(r) for r in self.doors],
-            "furniture": [
-                {"name": f.name, "kind": f.kind, "rect": list(f.rect), "movable": f.movable}
-                for f in self.furniture
-            ],
-            "destinations": [
-                {"name": d.name, "x": d.x_m, "y": d.y_m, "spoken": dict(d.spoken)} for d in self.destinations
-            ],
-            "anchors": [a.to_dict() for a in self.anchors],
-        }
-        if self.doorway_xy is not None:
-            out["doorway"] = {"x": self.doorway_xy[0], "y": self.doorway_xy[1]}
-        return out
-
-    def save_layout(self, path: str | Path) -> Path:
-        """Write the layout YAML itself."""
-        p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_text(
-            f"# uwbnav layout {self.name!r}: rendered to the map files by Layout.save (maps/README.md)\n"
-            + yaml.safe_dump(self.to_dict(), sort_keys=False, allow_unicode=True, width=110),
-            encoding="utf-8",
-        )
-        return p
 
     def save(self, directory: str | Path, name: str | None = None) -> Path:
         """Render and write ``name.yaml`` + ``name.pgm`` + ``name.nav.yaml``; returns the YAML path."""

@@ -10,7 +10,7 @@ import numpy as np
 
 from uwbnav.anchors import Anchor
 from uwbnav.errors import MapError
-from uwbnav.planning.grid import Cell, OccupancyGrid
+from uwbnav.planning.grid import Cell
 
 
 @dataclass(frozen=True, slots=True)
@@ -97,10 +97,6 @@ class NavMap:
                 return d
         known = ", ".join(d.name for d in self.destinations) or "none"
         raise MapError(f"{self.path or 'map'}: no destination named {name!r} (known: {known})")
-
-    def occupancy_grid(self) -> OccupancyGrid:
-        """The raw obstacles as an :class:`OccupancyGrid` (no inflation)."""
-        return OccupancyGrid(self.grid, self.resolution_m, self.origin_xy)
 
     def with_grid(self, grid: np.ndarray) -> NavMap:
         """A copy of this map with other obstacles (same frame, destinations and anchors)."""

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -255,10 +255,3 @@ def calibrate_stops(
         "expected_gain": round(gain, 3),
     }
     return Calibration(offsets, meta)
-
-
-def offsets_for(calibration: Calibration | None, anchor_ids: Iterable[str]) -> Mapping[str, float]:
-    """The offset of each anchor (0 where the calibration has none)."""
-    if calibration is None:
-        return {a: 0.0 for a in anchor_ids}
-    return {a: calibration.offsets_m.get(a, 0.0) for a in anchor_ids}

@@ -84,23 +84,9 @@ class Occupancy:
             return True
         return bool(self.blocked[row, col])
 
-    def is_blocked_xy(self, x_m: float, y_m: float) -> bool:
-        """True when the point lies in a solid cell or outside the grid."""
-        return self.is_blocked_cell(*self.cell_of(x_m, y_m))
-
     def clearance_m(self, x_m: float, y_m: float, search_m: float = 1.0) -> float:
         """Distance from a point to the nearest solid cell edge, capped at ``search_m``."""
         return min(search_m, _nearest_blocked_m(self, x_m, y_m, search_m))
-
-    def with_cells(self, cells: dict[tuple[int, int], bool]) -> Occupancy:
-        """A copy with some cells set (True = solid, full height)."""
-        arr = self.blocked.copy()
-        h = None if self.height_m is None else self.height_m.copy()
-        for (r, c), v in cells.items():
-            arr[r, c] = v
-            if h is not None:
-                h[r, c] = WALL_HEIGHT_M if v else 0.0
-        return Occupancy(arr, self.resolution_m, self.origin_xy, h)
 
     def with_layout_heights(self, layout: Any) -> Occupancy:
         """This occupancy with heights from a :class:`uwbnav.planning.Layout` of the same room.

@@ -30,6 +30,7 @@ from collections.abc import Callable
 from typing import Any
 
 from uwbnav.errors import ConfigError
+from uwbnav.logs.recorder import json_default
 
 # Why these values:
 # - a heartbeat every second lets the page show "stale" within a few seconds and makes a write
@@ -60,15 +61,6 @@ def _t_of(rec: dict[str, Any]) -> float:
     return -math.inf
 
 
-def _json_default(obj: Any) -> Any:
-    item = getattr(obj, "item", None)  # numpy scalars
-    if callable(item):
-        return item()
-    if isinstance(obj, set | frozenset | tuple):
-        return list(obj)
-    return str(obj)
-
-
 def _sanitize(obj: Any) -> Any:
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else None
@@ -82,9 +74,9 @@ def _sanitize(obj: Any) -> Any:
 def encode_json(obj: Any) -> str:
     """Compact JSON the browser can parse: NaN/inf become ``null`` (``JSON.parse`` rejects NaN)."""
     try:
-        return json.dumps(obj, separators=(",", ":"), allow_nan=False, default=_json_default)
+        return json.dumps(obj, separators=(",", ":"), allow_nan=False, default=json_default)
     except ValueError:
-        return json.dumps(_sanitize(obj), separators=(",", ":"), allow_nan=False, default=_json_default)
+        return json.dumps(_sanitize(obj), separators=(",", ":"), allow_nan=False, default=json_default)
 
 
 def slim_fix(rec: dict[str, Any]) -> dict[str, Any]:
