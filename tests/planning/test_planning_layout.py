@@ -31,7 +31,7 @@ def test_planning_lab_is_the_paper_room(repo_root):
     kinds = {f.kind for f in Layout.load(repo_root / "maps" / "lab" / "layout.yaml").furniture}
     assert {"table", "chair", "cabinet"} <= kinds
     assert len(nav.destinations) >= 4
-    assert {(a["x"], a["y"]) for a in nav.anchors} == {(0.0, 0.0), (7.5, 0.0), (7.5, 7.5), (0.0, 7.5)}
+    assert {(a.x_m, a.y_m) for a in nav.anchors} == {(0.0, 0.0), (7.5, 0.0), (7.5, 7.5), (0.0, 7.5)}
 
 
 def test_planning_clinic_is_a_big_floor(repo_root):
@@ -73,13 +73,13 @@ def test_planning_impossible_rearrangement_raises():
         layout.rearranged(random.Random(0), attempts=3)
 
 
-def test_planning_layout_save_round_trip(tmp_path, repo_root):
-    layout = Layout.load(repo_root / "maps" / "lab" / "layout.yaml")
-    again = Layout.load(layout.save_layout(tmp_path / "layout.yaml"))
-    assert again.furniture == layout.furniture and again.destinations == layout.destinations
-    nav = load_map(again.save(tmp_path, "x"))
+def test_planning_layout_save_renders_the_map(tmp_path, repo_root):
+    src = repo_root / "maps" / "lab" / "layout.yaml"
+    layout = Layout.load(src)
+    nav = load_map(layout.save(tmp_path, "x"))
     assert (nav.grid == layout.render()).all()
-    assert load_map(tmp_path / "layout.yaml").grid.shape == (75, 75)  # a layout loads as a map too
+    assert nav.destinations == list(layout.destinations) and nav.anchors == list(layout.anchors)
+    assert load_map(src).grid.shape == (75, 75)  # a layout loads as a map too
 
 
 @pytest.mark.parametrize(

@@ -9,6 +9,7 @@ import sys
 import aiohttp
 from web_support import walk_records, write_session
 
+from uwbnav.anchors import parse_anchors
 from uwbnav.web.replay import load_map_info, load_session, serve_session
 
 
@@ -47,7 +48,7 @@ def test_load_session_skips_damage_and_keeps_order(tmp_path):
 
 
 def test_no_map_gives_an_empty_payload():
-    assert load_map_info(None, None) == ({}, "no map")
+    assert load_map_info(None) == ({}, "no map")
 
 
 async def test_served_session_endpoint(tmp_path):
@@ -79,7 +80,7 @@ def test_map_file_gives_grid_inflation_anchors_and_destinations(tmp_path):
     from uwbnav.web.payload import CELL_INFLATED, CELL_OBSTACLE, rle_decode
 
     g, _ = room_grid()
-    nm = NavMap(g, 0.1, (0.0, 0.0), [Destination("window", 6.0, 6.0)], [dict(a) for a in ANCHORS])
+    nm = NavMap(g, 0.1, (0.0, 0.0), [Destination("window", 6.0, 6.0)], parse_anchors(ANCHORS, "test"))
     path = save_map(nm, tmp_path, "room")
     payload, desc = load_map_info(path)
     assert desc == str(path) and payload["name"] == "room"
@@ -139,11 +140,12 @@ def _room_map(tmp_path):
     from uwbnav.planning.navmap import Destination, NavMap
 
     g, _ = room_grid()
-    nm = NavMap(g, 0.1, (0.0, 0.0), [Destination("window", 6.0, 6.0)], [dict(a) for a in ANCHORS])
+    nm = NavMap(g, 0.1, (0.0, 0.0), [Destination("window", 6.0, 6.0)], parse_anchors(ANCHORS, "test"))
     return save_map(nm, tmp_path, "room")
 
 
 def test_view_config_draws_the_daemon_map_with_its_body_radius_and_heading_offset(tmp_path):
+    from uwbnav.daemon.config import load_config
     from uwbnav.web.payload import CELL_INFLATED, rle_decode
 
     map_path = _room_map(tmp_path)
@@ -154,7 +156,10 @@ def test_view_config_draws_the_daemon_map_with_its_body_radius_and_heading_offse
             f'[map]\npath = "{map_path.as_posix()}"\n[imu]\nheading_offset_deg = -12.5\n'
             f"[planning]\nbody_radius_m = {radius}\n"
         )
-        payload, desc = load_map_info(None, cfg)
+        c = load_config(cfg)  # what `view --config` hands the page: plain values of the config
+        payload, desc = load_map_info(
+            c.map.path, heading_offset_deg=c.imu.heading_offset_deg, planning=c.params["planning"]
+        )
         assert desc == str(map_path) and payload["name"] == "room"
         assert payload["heading_offset_deg"] == -12.5
         cfgs[radius] = (
@@ -211,7 +216,9 @@ def _drawn(session, **flags):
 def test_view_draws_what_the_session_header_recorded(tmp_path):
     s, cfg, lab = _recorded(tmp_path)
     assert _drawn(s) == ((None, cfg), [])  # the config: its map, heading offset and body radius
-    payload, desc = load_map_info(None, cfg)
+    from uwbnav.cli.view import page_map
+
+    payload, desc = page_map(None, cfg)
     assert desc == str(lab) and payload["heading_offset_deg"] == 7.5
     s, _cfg, lab = _recorded(tmp_path, config=None)  # a header naming only the map
     assert _drawn(s) == ((lab, None), [])

@@ -16,6 +16,7 @@ import asyncio
 import os
 import sys
 from pathlib import Path
+from typing import Any
 
 from uwbnav.cli.maps import MAP_HELP
 from uwbnav.cli.recorded import ALLOW_CHANGED_HELP
@@ -60,12 +61,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"uwbnav view: warning: {msg}", file=sys.stderr)
 
     from uwbnav.cli.checks import in_range
-    from uwbnav.web.replay import load_map_info, load_session, serve_session
+    from uwbnav.web.replay import load_session, serve_session
 
     in_range("--port", args.port, 0, 65535)
     records = load_session(args.session, warn=warn)
     map_path, config_path = drawn_files(args, warn)
-    map_info, map_desc = load_map_info(map_path, config_path)
+    map_info, map_desc = page_map(map_path, config_path)
 
     def ready(server) -> None:
         t0, t1 = records[0]["t"], records[-1]["t"]
@@ -87,6 +88,23 @@ def run(args: argparse.Namespace) -> int:
         )
     )
     return 0
+
+
+def page_map(map_path: Path | None, config_path: Path | None) -> tuple[dict[str, Any], str]:
+    """The page's map payload: from the config's map and the values the daemon ran with, else
+    from the map file alone (the page module takes plain values, never the daemon's config)."""
+    from uwbnav.web.replay import load_map_info
+
+    if config_path is None:
+        return load_map_info(map_path)
+    from uwbnav.daemon.config import load_config
+
+    cfg = load_config(config_path)
+    return load_map_info(
+        Path(cfg.map.path),
+        heading_offset_deg=float(cfg.imu.heading_offset_deg),
+        planning=cfg.params.get("planning"),
+    )
 
 
 def drawn_files(args: argparse.Namespace, warn) -> tuple[Path | None, Path | None]:
