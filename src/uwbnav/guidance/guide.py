@@ -86,49 +86,6 @@ ARRIVAL_TONE = "arrived"
 #: "Stop." for danger is the alert earcon: three fast high beeps, 0.3 s, where the words would
 #: take 1.1 s (at 1 m/s, 0.8 m of walking saved)
 STOP_TONE = "alert"
-#: a standing user sets off at about this pace before their own is learnt
-_NOMINAL_SPEED_MPS = 0.7
-#: the fast end of indoor walking without sight: what safety assumes until the pace is learnt
-_BRISK_MPS = 1.0
-#: a slow reaction: what safety assumes of a person until their own has been measured
-_SAFE_DELAY_PRIOR_S = 1.6
-#: what people turn for "slight": from a nudge to a third of a right angle
-_SLIGHT_READ_DEG = (5.0, 35.0)
-#: ... and what most people turn for it (after tries in a tight spot, the fan checked shrinks to this)
-_SLIGHT_TYPICAL_DEG = (10.0, 30.0)
-#: how far off its target a turn on the spot ended by the chime may land (a reaction's spread at
-#: the turning rate): the way aimed at keeps this much clear either side where there is room
-_TURN_ERROR_DEG = 15.0
-#: a walk off shorter than this is not worth a "go"
-_GO_MIN_M = 0.6
-#: the spread of headings a standing user sets off within, either side of the one measured:
-#: IMU error (1.5°) and the wobble and veer of the first steps
-_GO_SPREAD_DEG = 5.0
-#: a clear way is searched this far either side of the route's way
-_SEARCH_DEG = 90.0
-#: progress is searched this far around the current one (plus the look-ahead)
-_LOCATE_WINDOW_M = 1.5
-#: no direction prompts within this share of the arrival radius of the goal (bearing is noise)
-_QUIET_SHARE = 0.5
-#: every this many standing prompts without setting off, the walk-off check settles for less room
-_RELAX_EVERY = 2
-#: a user told "go" who still stands this long after they could have set off: not heard
-_SETOFF_GRACE_S = 2.0
-#: the time a halt takes to be complete: after the stop was heard, the user's delay plus this
-_HALT_SETTLE_S = 0.6
-#: a turn has stopped when the heading moves slower than this over the window below
-_STOPPED_DPS = 15.0
-_STOP_WINDOW_S = 0.4
-#: a corner's turn is measured over this much route either side of it
-_BEND_SPAN_M = 1.0
-#: an obstacle this little short of the next corner (or the goal) is the one beyond it
-_EXPECTED_SLACK_M = 0.15
-#: a corner closer than this share of the walk its turn prompt needs can no longer be turned at
-_CORNER_LATE_SHARE = 0.6
-#: a notice not said this long after it became due is dropped
-_INFO_MAX_WAIT_S = 15.0
-#: the time a walking user takes to stop, for the look-ahead (0.2–0.5 s measured in people)
-_HALT_TIME_S = 0.4
 
 
 def spoken_distance_m(d_m: float) -> float:
@@ -150,7 +107,7 @@ class Guide:
         self.motion = Motion()
         self.probe = ClearanceProbe()
         # the user, learnt across trips: reaction delays, cruising speed
-        self.reaction = ReactionEstimator(prior_s=1.0, prior_speed_mps=_NOMINAL_SPEED_MPS)
+        self.reaction = ReactionEstimator(prior_s=1.0, prior_speed_mps=self._p.nominal_speed_mps)
         self.clear()
 
     # -- public API ------------------------------------------------------------------------------
@@ -267,7 +224,10 @@ class Guide:
             self._check_health(t, out)
             return out
         self.motion.on_fix(t, fix.x_m, fix.y_m, fix.error_m)
-        if self.motion.walking:  # standing fix noise must not teach a pace
+        if self.motion.walking:
+            # standing fix noise must not teach a pace. (A pace from a longer baseline, without the
+            # slow steps of turns, reads closer to the true one but costs the stops' margin:
+            # stress batch 52 -> 39 %, seed 1.)
             self.reaction.on_speed(t, self.motion.speed_mps)
         if not (self._trip.navigating or self._trip == TripState.LOST):
             return out
@@ -413,7 +373,7 @@ class Guide:
         g, p = self._geom, self._p
         assert g is not None
         self._s, self._xtrack, self._k = g.progress(
-            pos, self._s, _LOCATE_WINDOW_M + p.lookahead_m, p.pass_radius_m
+            pos, self._s, self._p.locate_window_m + p.lookahead_m, p.pass_radius_m
         )
 
     def _track_progress(self, t: float, out: list[Out]) -> None:
@@ -511,7 +471,10 @@ class Guide:
             return
         assert m.pos is not None and m.heading is not None
         g = self._geom
-        if self._k == g.last_index and g.distance_to(m.pos, self._k) <= p.arrival_radius_m * _QUIET_SHARE:
+        if (
+            self._k == g.last_index
+            and g.distance_to(m.pos, self._k) <= p.arrival_radius_m * self._p.quiet_share
+        ):
             return  # the bearing to a point this close is noise: arrival confirms instead
         # safety in every state: whatever the trip believes, feet that may be moving toward
         # something get "Stop." (a "stop" already said is being carried out)
@@ -542,7 +505,7 @@ class Guide:
         walk = self._walk_off_m()
 
         # after a try that found no way, the heading's own spread is trusted (it is measured)
-        spread = _GO_SPREAD_DEG if self._orient_tries < 1 else 0.0
+        spread = self._p.go_spread_deg if self._orient_tries < 1 else 0.0
 
         def clear(b: float) -> bool:
             return self.probe.run_m(pos, b, need, walk, spread) >= walk
@@ -554,8 +517,8 @@ class Guide:
             need,
             walk,
             spread_deg=spread,
-            max_off_deg=_SEARCH_DEG,
-            margin_deg=_TURN_ERROR_DEG,
+            max_off_deg=self._p.search_deg,
+            margin_deg=self._p.turn_error_deg,
         )
         if way is None:
             way = route_way
@@ -569,7 +532,11 @@ class Guide:
         self._orient_tries += 1
         # 2. a small turn, read as anything from a nudge to a third of a right angle, then off:
         #    only where every way it may end up is clear
-        read = _SLIGHT_READ_DEG if self._orient_tries < 2 else _SLIGHT_TYPICAL_DEG
+        read = (
+            (self._p.slight_read_min_deg, self._p.slight_read_max_deg)
+            if self._orient_tries < 2
+            else (self._p.slight_typical_min_deg, self._p.slight_typical_max_deg)
+        )
         if abs(dev) <= p.standing_slight_deg and self._fan_clear(pos, h, sign, need, walk, read):
             self._nudge(t, out, SLIGHT_RIGHT if sign > 0 else SLIGHT_LEFT)
             return
@@ -584,7 +551,7 @@ class Guide:
         # the way is nearer than a chime can stop a turn, and no other clear way is: first a turn
         # away from it, far enough that the turn back to it is one the chime can end on the way
         # (turning straight for it would land as far past it, and back, and past again)
-        away = least - abs(dev) + _TURN_ERROR_DEG
+        away = least - abs(dev) + self._p.turn_error_deg
         target = wrap360(h - sign * away)
         cmd = ROTATE_LEFT if sign > 0 else ROTATE_RIGHT
         self._turn_prompt(t, out, cmd, target, deviation_deg(target, h), walking=False)
@@ -691,7 +658,7 @@ class Guide:
                 self._chime_heard = (heard, w.sign, w.delay_s)
                 self._chime_turn = (w.started_t, w.start_deg)
             self._to_orient()
-            self._quiet_until = heard + self.reaction.simple_delay_s + _HALT_SETTLE_S
+            self._quiet_until = heard + self.reaction.simple_delay_s + self._p.halt_settle_s
             return
         # not taken in, turning the wrong way, or stopped short of or past the target: the turn
         # has been acted on (or will not be), so the next prompt may come at once -- someone who
@@ -710,7 +677,7 @@ class Guide:
         if not m.walking:
             go = self._go_heard_t
             # told to go, they set off a reaction after hearing it; not by then: not heard
-            if go is None or t >= go + self.reaction.delay_s + _SETOFF_GRACE_S:
+            if go is None or t >= go + self.reaction.delay_s + self._p.setoff_grace_s:
                 self._to_orient()
                 self._quiet_until = max(self._quiet_until, t)
                 return
@@ -725,7 +692,7 @@ class Guide:
         # heading for something the route does not explain: correct now rather than stop later,
         # once the last direction prompt has at least been heard
         urgent = (
-            run < explained - _EXPECTED_SLACK_M
+            run < explained - self._p.expected_slack_m
             and run < self._stop_dist_m() * 1.5
             and t >= self._dir_heard_t + self.reaction.delay_s
         )
@@ -738,7 +705,7 @@ class Guide:
         d = m.speed_mps * horizon
         ux, uy = heading_vector(m.heading)
         ahead = (m.pos[0] + ux * d, m.pos[1] + uy * d)
-        _, off_ahead = g.locate(ahead, self._s, _LOCATE_WINDOW_M + p.lookahead_m + d)
+        _, off_ahead = g.locate(ahead, self._s, self._p.locate_window_m + p.lookahead_m + d)
         want = self._safe_bearing(m.pos, self._pursuit(m.pos, self._s))
         dev = deviation_deg(want, m.heading)
         if not urgent and abs(dev) <= p.straight_deg and abs(off_ahead) <= p.drift_m:
@@ -764,7 +731,7 @@ class Guide:
         self._turn_prompt(t, out, cmd, want, dev, walking=True)
 
     def _next_corner(self) -> int | None:
-        """The next waypoint where the route really turns (a bend over ±:data:`_BEND_SPAN_M`)."""
+        """The next waypoint where the route really turns (a bend over ±:attr:`GuidanceParams.bend_span_m`)."""
         g, p = self._geom, self._p
         assert g is not None
         for k in range(self._k, g.last_index):
@@ -772,7 +739,7 @@ class Guide:
                 continue
             if g.cum_m[k] - self._s > 6.0:
                 return None
-            if abs(g.bend_at(k, _BEND_SPAN_M)) > p.corner_deg:
+            if abs(g.bend_at(k, self._p.bend_span_m)) > p.corner_deg:
                 return k
         return None
 
@@ -793,7 +760,7 @@ class Guide:
         k = self._next_corner()
         if k is None:
             return False
-        target = g.bearing_out(k, _BEND_SPAN_M)
+        target = g.bearing_out(k, self._p.bend_span_m)
         dev = deviation_deg(target, m.heading)
         cmd = classify(dev, None, p)
         if cmd in (GO_STRAIGHT, SLIGHT_LEFT, SLIGHT_RIGHT):
@@ -804,7 +771,7 @@ class Guide:
             return False
         # this corner and the zig-zag waypoints of the same bend are taken by this one turn
         self._corners_done.update(
-            j for j in range(k, g.last_index) if g.cum_m[j] - g.cum_m[k] <= _BEND_SPAN_M
+            j for j in range(k, g.last_index) if g.cum_m[j] - g.cum_m[k] <= self._p.bend_span_m
         )
         self._turn_prompt(t, out, cmd, target, dev, walking=True)
         return True
@@ -816,7 +783,7 @@ class Guide:
         if h is None:
             self._to_orient()
             return
-        ready = t >= h + self.reaction.simple_delay_s + _HALT_SETTLE_S and not m.walking
+        ready = t >= h + self.reaction.simple_delay_s + self._p.halt_settle_s and not m.walking
         if not ready and t < h + self.reaction.delay_s + 3.0:
             return
         self._halt_heard_t = None
@@ -874,12 +841,12 @@ class Guide:
         The speaker plays one phrase at a time: a notice playing when a corner's turn or a
         correction is due would delay it by its whole length. So a notice waits for a walk with
         no corner and nothing ahead for its airtime plus a prompt's; one not said within
-        :data:`_INFO_MAX_WAIT_S` is dropped (it was news then, not now).
+        :attr:`GuidanceParams.info_max_wait_s` is dropped (it was news then, not now).
         """
         if self._pending_info is None:
             return
         key, fields, since = self._pending_info
-        if t - since > _INFO_MAX_WAIT_S:
+        if t - since > self._p.info_max_wait_s:
             self._pending_info = None
             return
         m = self.motion
@@ -893,7 +860,7 @@ class Guide:
         if k is not None and g.distance_to(m.pos, k) < reach:
             return
         run, explained = self._run_ahead()
-        if run < min(explained - _EXPECTED_SLACK_M, reach):
+        if run < min(explained - self._p.expected_slack_m, reach):
             return
         self._pending_info = None
         self.voice.say(t, key, out, **fields)
@@ -909,15 +876,15 @@ class Guide:
         if ch is None:
             return
         heard, sign, choice_s = ch
-        rate = sign * self.motion.rate_over_dps(_STOP_WINDOW_S)
+        rate = sign * self.motion.rate_over_dps(self._p.stop_window_s)
         if t < heard:
             return
         if t - heard > 3.0:
             self._chime_heard = None
             return
-        if rate < _STOPPED_DPS:
+        if rate < self._p.stopped_dps:
             self._chime_heard = None
-            t_stop = t - _STOP_WINDOW_S / 2.0
+            t_stop = t - self._p.stop_window_s / 2.0
             self.reaction.on_simple_reaction(t_stop - heard, choice_s)
             if self._chime_turn is not None and self.motion.heading is not None:
                 t0, h0 = self._chime_turn
@@ -959,7 +926,7 @@ class Guide:
         m, p, g = self.motion, self._p, self._geom
         assert m.pos is not None and m.heading is not None and g is not None
         horizon = self._pace_mps() * 6.0
-        need = self.probe.need_m(m.pos, p.body_radius_m + 0.05)
+        need = self.probe.need_m(m.pos, p.body_radius_m + self._p.danger_buffer_m)
         run = self.probe.run_m(m.pos, m.heading, need, horizon)
         dev = deviation_deg(self._pursuit(m.pos, self._s), m.heading)
         if abs(dev) > p.straight_deg + p.hysteresis_deg:
@@ -973,7 +940,7 @@ class Guide:
             turn_s = (
                 self.voice.length_s("turn_left_clock", command=TURN_LEFT, clock=9) + self.reaction.delay_s
             )
-            if dk >= v * turn_s * _CORNER_LATE_SHARE or self._trip == TripState.TURN:
+            if dk >= v * turn_s * self._p.corner_late_share or self._trip == TripState.TURN:
                 return run, dk
             return run, 0.0
         if self._k == g.last_index:
@@ -981,13 +948,13 @@ class Guide:
             # in time for that (else it is a danger like any other)
             v = max(m.speed_mps, self._pace_mps())
             lead = self.voice.length_s("arrived", tone=ARRIVAL_TONE, destination=self._dest)
-            if run >= v * (lead + self.reaction.delay_s + _HALT_TIME_S):
+            if run >= v * (lead + self.reaction.delay_s + self._p.halt_time_s):
                 return run, g.distance_to(m.pos, g.last_index)
         return run, 0.0
 
     def _still_for(self, t: float) -> float:
         """How long the heading has not moved, judged over a short window (the smoothed rate lags)."""
-        if abs(self.motion.rate_over_dps(_STOP_WINDOW_S)) >= _STOPPED_DPS:
+        if abs(self.motion.rate_over_dps(self._p.stop_window_s)) >= self._p.stopped_dps:
             self._still_t = None
             return 0.0
         if self._still_t is None:
@@ -1015,7 +982,7 @@ class Guide:
         r = self.reaction
         if len(r.samples) >= 2:
             return r.simple_delay_s
-        return max(r.simple_delay_s, r.simple_share_now * _SAFE_DELAY_PRIOR_S)
+        return max(r.simple_delay_s, r.simple_share_now * self._p.safe_delay_prior_s)
 
     def _stop_dist_m(self) -> float:
         """How far the user walks before a "Stop." said now has them standing."""
@@ -1024,7 +991,7 @@ class Guide:
         return v * (
             self.voice.length_s("stop", tone=STOP_TONE)
             + self._safe_simple_delay_s()
-            + _HALT_TIME_S
+            + self._p.halt_time_s
             + p.stop_margin_s
         )
 
@@ -1040,7 +1007,7 @@ class Guide:
         if not self.probe.known or not moving or m.pos is None or m.heading is None:
             return False
         run, explained = self._run_ahead()
-        if explained > 0 and run >= explained - _EXPECTED_SLACK_M:
+        if explained > 0 and run >= explained - self._p.expected_slack_m:
             return False  # the way bends or ends before the obstacle: the route's prompts handle it
         dist = self._stop_dist_m()
         if self._trip == TripState.TURN:
@@ -1051,29 +1018,32 @@ class Guide:
     def _go_need_m(self, pos: tuple[float, float]) -> float:
         """Room the walk off must keep; after repeated tries without a way, a little less."""
         p = self._p
-        relax = min(self._orient_tries // _RELAX_EVERY, 2)
+        relax = min(self._orient_tries // p.relax_every, 2)
         want = p.body_radius_m + p.safety_buffer_m * (1.0, 0.5, 0.2)[relax]
         return self.probe.need_m(pos, want)
 
     def _walk_off_m(self) -> float:
         """A standing user sent off must have this much clear walk: until a "Stop." could land.
 
-        Relaxed a step after repeated tries without a way (standing for ever is no guidance).
+        Relaxed a step after repeated tries without a way: standing for ever is no guidance, and
+        the look-ahead still guards the walk. (Insisting on the look-ahead's full distance here
+        turned a quarter of the lab trips into timeouts in tight spots: 73 % -> 46 %, seed 1.)
         """
-        relax = (1.0, 0.85, 0.7)[min(self._orient_tries // _RELAX_EVERY, 2)]
+        p = self._p
+        relax = (1.0, 0.85, 0.7)[min(self._orient_tries // p.relax_every, 2)]
         v = self._pace_mps()
         full = v * (
             self.voice.length_s("stop", tone=STOP_TONE)
             + self._safe_simple_delay_s()
-            + _HALT_TIME_S
-            + self._p.walk_off_s
+            + p.halt_time_s
+            + p.walk_off_s
         )
-        return max(_GO_MIN_M, relax * full)
+        return max(p.go_min_m, relax * full)
 
     def _pace_mps(self) -> float:
         """The pace to keep safe at: the user's learnt cruising speed, or a brisk walk until learnt."""
         r = self.reaction
-        return r.speed_mps if r.speed_learnt else max(r.speed_mps, _BRISK_MPS)
+        return r.speed_mps if r.speed_learnt else max(r.speed_mps, self._p.brisk_mps)
 
 
 __all__ = ["GUIDE_KEYS", "PRIORITIES", "Guide", "Out", "spoken_distance_m"]

@@ -272,6 +272,176 @@ class GuidanceParams:
         "a fix whose 1σ error estimate exceeds this is treated as degraded even if flagged valid.",
     )
 
+    # -- the guide's finer rules (each one's reason beside it) ------------------------------------
+    nominal_speed_mps: float = tunable(
+        0.7,
+        "m/s",
+        0.0,
+        10.0,
+        "a standing user is taken to set off at about this pace until their own is learnt (indoor walking without sight: 0.4–1.0 m/s).",
+    )
+    brisk_mps: float = tunable(
+        1.0,
+        "m/s",
+        0.0,
+        10.0,
+        "safety assumes at least this pace until the user's own is learnt: the fast end of indoor walking without sight.",
+    )
+    safe_delay_prior_s: float = tunable(
+        1.6,
+        "s",
+        0.0,
+        16.0,
+        "safety assumes a reaction this slow until two of the user's own have been measured (people react 0.5–2 s late; a stop that lands late is a collision).",
+    )
+    slight_read_min_deg: float = tunable(
+        5.0,
+        "deg",
+        0.0,
+        180.0,
+        "the least a person turns for 'slight': a nudge (people read it as 5–35°).",
+    )
+    slight_read_max_deg: float = tunable(
+        35.0,
+        "deg",
+        0.0,
+        180.0,
+        "the most a person turns for 'slight': a third of a right angle. A standing 'slight' is given only where every heading in this fan is clear.",
+    )
+    slight_typical_min_deg: float = tunable(
+        10.0,
+        "deg",
+        0.0,
+        180.0,
+        "after tries in a tight spot the fan checked for a standing 'slight' shrinks to what most people turn for it, from this",
+    )
+    slight_typical_max_deg: float = tunable(
+        30.0,
+        "deg",
+        0.0,
+        180.0,
+        "... to this (the upper end of what most people turn for 'slight').",
+    )
+    turn_error_deg: float = tunable(
+        15.0,
+        "deg",
+        0.0,
+        180.0,
+        "how far off its target a turn on the spot ended by the chime may land (a reaction's spread at the turning rate): the way aimed at keeps this much clear either side where there is room.",
+    )
+    go_min_m: float = tunable(
+        0.6,
+        "m",
+        0.0,
+        10.0,
+        "a walk off shorter than this is not worth a 'go'.",
+    )
+    go_spread_deg: float = tunable(
+        5.0,
+        "deg",
+        0.0,
+        180.0,
+        "a standing user sets off within this either side of the heading measured (IMU error ~1.5° and the wobble and veer of the first steps): the walk off must be clear over that spread.",
+    )
+    search_deg: float = tunable(
+        90.0,
+        "deg",
+        0.0,
+        180.0,
+        "a clear way for a standing user is searched this far either side of the route's way.",
+    )
+    locate_window_m: float = tunable(
+        1.5,
+        "m",
+        0.0,
+        15.0,
+        "progress along the route is searched this far around the current one (plus the look-ahead): a fix never jumps the user to another leg.",
+    )
+    quiet_share: float = tunable(
+        0.5,
+        "",
+        0.0,
+        1.0,
+        "no direction prompts inside this share of the arrival radius of the goal: the bearing to a point that close is noise, and arrival confirms instead.",
+    )
+    danger_buffer_m: float = tunable(
+        0.05,
+        "m",
+        0.0,
+        10.0,
+        "the look-ahead safety check keeps the body this much clear of things beyond its radius (fix noise).",
+    )
+    relax_every: int = tunable(
+        2,
+        "prompts",
+        1,
+        20,
+        "every this many standing prompts without setting off, the walk-off check settles for a little less room (never less than the safety check keeps).",
+    )
+    setoff_grace_s: float = tunable(
+        2.0,
+        "s",
+        0.0,
+        20.0,
+        "a user told 'go' who still stands this long after they could have set off (a reaction after hearing it) did not take it in: look again.",
+    )
+    halt_settle_s: float = tunable(
+        0.6,
+        "s",
+        0.0,
+        10.0,
+        "a halt is complete this long after the user's simple reaction to 'Stop.' (stopping takes a few tenths of a second).",
+    )
+    stopped_dps: float = tunable(
+        15.0,
+        "deg/s",
+        0.0,
+        150.0,
+        "a turn has stopped when the heading moves slower than this over stop_window_s (the smoothed rate lags half a second).",
+    )
+    stop_window_s: float = tunable(
+        0.4,
+        "s",
+        0.0,
+        10.0,
+        "the window over which a turn's end (and a chime's reaction) is judged.",
+    )
+    bend_span_m: float = tunable(
+        1.0,
+        "m",
+        0.0,
+        10.0,
+        "a corner's turn is measured over this much route either side of it: the zig-zag of a grid route is not a corner.",
+    )
+    expected_slack_m: float = tunable(
+        0.15,
+        "m",
+        0.0,
+        10.0,
+        "an obstacle this little short of the next corner (or the goal) is the one beyond it, which the route's own prompt handles.",
+    )
+    corner_late_share: float = tunable(
+        0.6,
+        "",
+        0.0,
+        1.0,
+        "a corner closer than this share of the walk its turn prompt needs can no longer be turned at: what lies beyond it is then a danger like any other.",
+    )
+    info_max_wait_s: float = tunable(
+        15.0,
+        "s",
+        0.0,
+        150.0,
+        "a notice (distance to go) not said this long after it became due is dropped: it was news then, not now.",
+    )
+    halt_time_s: float = tunable(
+        0.4,
+        "s",
+        0.0,
+        10.0,
+        "the time a walking user takes to come to a halt, for the look-ahead (0.2–0.5 s measured in people).",
+    )
+
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
