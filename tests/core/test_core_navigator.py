@@ -211,3 +211,23 @@ def test_map_reload_with_moved_anchors_rebuilds_positioning():
     kept = nav.positioner
     nav.reload_map(2.0, AMap([Dest("door", 9.0, 9.0)], new))
     assert nav.positioner is kept
+
+
+def test_headings_reach_the_positioner_as_map_bearings():
+    """The particle filter walks its particles along the heading: it gets it, offset applied."""
+
+    class HeadingPositioner(Positioner):
+        def __init__(self):
+            self.headings = []
+
+        def set_heading(self, t, bearing):
+            self.headings.append((t, bearing))
+
+    nav = make()
+    pos = HeadingPositioner()
+    nav.positioner = pos
+    nav.feed(Heading(0.2, 300.0))
+    assert pos.headings == [(0.2, 30.0)]  # 300 + 90, wrapped
+    # a positioner without set_heading (ls/robust stand-ins, fakes) is fine too
+    nav.positioner = Positioner()
+    nav.feed(Heading(0.3, 10.0))

@@ -66,3 +66,13 @@ def test_links_through_walls_are_known_and_anchor_health_is_reported():
     assert not pos.position_good(60.0)
     assert set(pos.preferred_anchors(3)) <= {"A1", "A2", "A3", "A4"}
     assert len(pos.preferred_anchors(3)) == 3
+
+
+def test_a_new_particle_cloud_settles_on_a_few_anchors_before_its_fixes_are_valid():
+    pos = Positioner(SQUARE, tag_height_m=H, free_space=room())
+    fixes = [f for k in range(6) for r in epoch(SQUARE, 0.125 * k, 3.0, 4.0, H) if (f := pos.update(r))]
+    assert fixes
+    first = fixes[0]
+    assert not first.valid and "settling" in first.note
+    assert fixes[-1].valid
+    assert (fixes[-1].x_m, fixes[-1].y_m) == pytest.approx((3.0, 4.0), abs=0.15)

@@ -60,3 +60,48 @@ def test_wall_grid_agrees_with_the_line_test():
     line = np.array([fs.wall_m((x, y), "A", (9.0, 5.0)) for x, y in zip(xs, ys, strict=True)])
     assert np.all((grid > 0) == (line > 0))
     assert np.allclose(np.minimum(grid, 0.5), np.minimum(line, 0.5), atol=0.12)
+
+
+def _open_room():
+    return FreeSpace.from_grid(np.zeros((100, 100), dtype=bool), 0.1)
+
+
+def test_with_a_heading_particles_walk_along_it_and_standing_ones_stay():
+    fs = _open_room()
+    pf = MapParticleFilter(fs, n=400, accel_sigma_mps2=1.0, rng=np.random.default_rng(1))
+    assert pf.init(0.0, (5.0, 5.0), 0.05)
+    pf.x[:, 2:] = 0.0
+    pf.still[:] = False
+    pf.x[:, 2] = 0.8  # walking east at 0.8 m/s, facing east ...
+    pf.predict_to(0.01, heading_deg=90.0)
+    start = pf.x[:, :2].copy()
+    for k in range(1, 9):
+        pf.predict_to(0.01 + 0.125 * k, heading_deg=0.0)  # ... then the wearer turns north
+    walkers = ~pf.still
+    d = pf.x[:, :2] - start
+    # the walkers turned with the heading and kept their pace: ~0.8 m north, hardly sideways
+    assert 0.5 < np.median(d[walkers, 1]) < 1.1
+    assert np.median(np.abs(d[walkers, 0])) < 0.2
+    # a particle standing still since the start has not moved at all
+    pf2 = MapParticleFilter(fs, n=200, accel_sigma_mps2=1.0, rng=np.random.default_rng(2))
+    assert pf2.init(0.0, (5.0, 5.0), 0.05)
+    pf2.still[:] = True
+    pf2.x[:, 2:] = 0.0
+    start = pf2.x[:, :2].copy()
+    pf2.predict_to(0.1, heading_deg=90.0)
+    stayed = pf2.still
+    assert stayed.sum() > 190
+    assert np.allclose(pf2.x[stayed, :2], start[stayed])
+
+
+def test_resampling_keeps_each_particles_heading_offset_and_state():
+    fs = _open_room()
+    pf = MapParticleFilter(fs, n=300, accel_sigma_mps2=1.0, rng=np.random.default_rng(4))
+    assert pf.init(0.0, (5.0, 5.0), 0.5)
+    pf.delta[:] = np.arange(300)
+    pf.still[:] = np.arange(300) % 2 == 0
+    w = np.zeros(300)
+    w[[10, 11]] = 0.5
+    pf._resample(w)
+    assert set(pf.delta) <= {10.0, 11.0}
+    assert np.all(pf.still == (pf.delta == 10.0))

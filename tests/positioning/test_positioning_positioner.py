@@ -203,3 +203,41 @@ def test_bad_ranges_in_the_middle_of_a_track_change_nothing(method):
     assert good[-1].valid and (good[-1].x_m, good[-1].y_m) == pytest.approx((4.0, 3.0), abs=0.01)
     assert all(math.hypot(f.x_m - 4.0, f.y_m - 3.0) < 0.01 for f in good if f.valid)
     assert pos.stats["unknown_anchor"] == 14 * 4
+
+
+def test_two_reflections_in_one_round_do_not_restart_the_track_but_a_real_jump_does():
+    """Through walls two long readings in one round can make a consistent-looking robust fix far
+    off; a jump needs a second fix from new ranges that agrees with the first."""
+    pos = Positioner(SQUARE, method="filter", tag_height_m=H)
+    t = 0.0
+    for _ in range(40):
+        for r in epoch(SQUARE, t, 3.0, 3.0, H):
+            pos.update(r)
+        t += 0.125
+    # one round with two links reading 2 m long (reflections), then clean ranges again
+    fixes = []
+    for k, r in enumerate(epoch(SQUARE, t, 3.0, 3.0, H, extra={"A1": 2.0, "A2": 2.0})):
+        fixes.append(pos.update(Range(t + 0.03 * k, r.anchor, r.range_m)))
+    t += 0.125
+    for _ in range(8):
+        fixes += [pos.update(r) for r in epoch(SQUARE, t, 3.0, 3.0, H)]
+        t += 0.125
+    assert pos.stats.get("reinit_jump", 0) == 0
+    assert all(math.hypot(f.x_m - 3.0, f.y_m - 3.0) < 0.3 for f in fixes if f is not None and f.valid)
+    # the tag really is elsewhere now (carried, or the track was wrong): restarted within a second
+    for _ in range(8):
+        last = [pos.update(r) for r in epoch(SQUARE, t, 5.5, 1.5, H)][-1]
+        t += 0.125
+    assert pos.stats.get("reinit_jump", 0) == 1
+    assert last is not None and last.valid
+    assert (last.x_m, last.y_m) == pytest.approx((5.5, 1.5), abs=0.1)
+
+
+def test_headings_are_checked_and_stale_ones_are_not_used():
+    pos = Positioner(SQUARE, method="filter", tag_height_m=H)
+    pos.set_heading(1.0, float("nan"))
+    pos.set_heading("x", 10.0)  # type: ignore[arg-type]
+    assert pos._heading_at(1.0) is None
+    pos.set_heading(1.0, 370.0)
+    assert pos._heading_at(1.2) == pytest.approx(10.0)
+    assert pos._heading_at(2.0) is None  # older than half a second: the wearer may have turned

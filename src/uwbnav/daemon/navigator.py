@@ -241,6 +241,10 @@ class Navigator:
         out: list[Record] = []
         self.last_heading = h
         self.bearing_deg = wrap360(h.yaw_deg + self.heading_offset_deg)
+        # The particle filter walks its particles along the heading (docs/positioning.md).
+        set_heading = getattr(self.positioner, "set_heading", None)
+        if set_heading is not None:
+            set_heading(h.t, self.bearing_deg)
         if self._imu_lost:
             self._imu_lost = False
             out.append(Status(h.t, "imu", "ok", "heading again"))

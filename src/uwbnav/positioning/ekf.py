@@ -98,49 +98,59 @@ class RangeEKF:
 
     # ---- filter steps ------------------------------------------------------------------------
     def predict_to(self, t: float) -> None:
-        """Propagate the state to time ``t`` (no-op for a range stamped at the same time)."""
+        """Propagate the state to time ``t`` (no-op for a range stamped at the same time).
+
+        Written out by hand (x ← F x, P ← F P Fᵀ + Q for the constant-velocity F): the
+        general matrix products of filterpy's ``predict`` cost more than the whole filter step.
+        """
         assert self.t is not None
         dt = t - self.t
         if dt <= 0.0:
             return
         k = self.k
-        f = np.eye(self.dim)
-        f[:k, k : 2 * k] = self._eye * dt
-        q = np.zeros((self.dim, self.dim))
-        # Discretised white-noise acceleration, per axis.
-        q[:k, :k] = self._eye * (dt**3 / 3.0) * self.accel_var
-        q[:k, k : 2 * k] = q[k : 2 * k, :k] = self._eye * (dt**2 / 2.0) * self.accel_var
-        q[k : 2 * k, k : 2 * k] = self._eye * dt * self.accel_var
-        q[-1, -1] = dt * self.offset_walk_var
-        self.kf.F = f
-        self.kf.Q = q
-        self.kf.predict()
+        x, p = self.kf.x, self.kf.P
+        x[:k, 0] += dt * x[k : 2 * k, 0]
+        p[:k, :] += dt * p[k : 2 * k, :]  # F P
+        p[:, :k] += dt * p[:, k : 2 * k]  # (F P) Fᵀ
+        # Discretised white-noise acceleration, per axis, and the offset's random walk.
+        q = self.accel_var
+        for i in range(k):
+            j = k + i
+            p[i, i] += (dt**3 / 3.0) * q
+            p[i, j] += (dt**2 / 2.0) * q
+            p[j, i] += (dt**2 / 2.0) * q
+            p[j, j] += dt * q
+        p[-1, -1] += dt * self.offset_walk_var
         self.t = t
 
-    def _hx(self, x: np.ndarray) -> np.ndarray:
-        return np.array([[np.linalg.norm(self._pos(x) - self._anchor) + x[-1, 0]]])
-
-    def _pos(self, x: np.ndarray) -> np.ndarray:
-        if self.planar:
-            return np.array([x[0, 0], x[1, 0], self.z_m])
-        return x[:3, 0]
-
-    def _jac(self, x: np.ndarray) -> np.ndarray:
-        diff = self._pos(x) - self._anchor
-        dist = max(float(np.linalg.norm(diff)), 1e-6)
-        h = np.zeros((1, self.dim))
-        h[0, : self.k] = diff[: self.k] / dist
-        h[0, -1] = 1.0
-        return h
+    def _h(self, anchor_xyz: np.ndarray) -> tuple[np.ndarray, float]:
+        """Measurement row (dim,) and predicted range at the current state."""
+        x = self.kf.x[:, 0]
+        ax, ay, az = float(anchor_xyz[0]), float(anchor_xyz[1]), float(anchor_xyz[2])
+        dx, dy = float(x[0]) - ax, float(x[1]) - ay
+        dz = (self.z_m if self.planar else float(x[2])) - az
+        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+        d = max(dist, 1e-6)
+        h = np.zeros(self.dim)
+        h[0], h[1] = dx / d, dy / d
+        if not self.planar:
+            h[2] = dz / d
+        h[-1] = 1.0
+        return h, dist + float(x[-1])
 
     def innovation(self, anchor_xyz: np.ndarray, range_m: float, range_var: float) -> tuple[float, float]:
         """(innovation, its variance) a range would have, without applying it."""
-        self._anchor = np.asarray(anchor_xyz, dtype=float)
-        h = self._jac(self.kf.x)
-        s = float((h @ self.kf.P @ h.T)[0, 0]) + range_var
-        return range_m - float(self._hx(self.kf.x)[0, 0]), s
+        h, pred = self._h(anchor_xyz)
+        s = float(h @ self.kf.P @ h) + range_var
+        return range_m - pred, s
 
     def update(self, anchor_xyz: np.ndarray, range_m: float, range_var: float) -> None:
-        """Apply one range measurement."""
-        self._anchor = np.asarray(anchor_xyz, dtype=float)
-        self.kf.update(np.array([range_m]), self._jac, self._hx, R=np.array([[range_var]]))
+        """Apply one range measurement (scalar EKF update, Joseph form as filterpy's)."""
+        h, pred = self._h(anchor_xyz)
+        p = self.kf.P
+        ph = p @ h
+        s = float(h @ ph) + range_var
+        gain = ph / s
+        self.kf.x[:, 0] += gain * (range_m - pred)
+        a = p - np.outer(gain, ph)  # (I − K H) P
+        self.kf.P = a - np.outer(a @ h, gain) + range_var * np.outer(gain, gain)

@@ -84,10 +84,17 @@ class FreeSpace:
         dist_to_free = ndimage.distance_transform_edt(~free) * self.resolution_m
         allowed = free | (~self.walls & (dist_to_free <= self.lean_m))
         self._allowed = allowed
+        # The same, padded with one disallowed cell all round and flattened: a vectorised
+        # look-up is then one clip and one gather, whatever the points (allowed_many).
+        self._allowed_pad = np.pad(allowed, 1, constant_values=False).ravel()
         # For every cell, the index of the nearest allowed cell (itself when allowed): O(1)
         # projection per update, which keeps a range update well under a millisecond.
         _, idx = ndimage.distance_transform_edt(~allowed, return_indices=True)
         self._near = idx.astype(np.int32)
+        # Distance from each cell to the nearest wall or the map's edge (m): most moves between
+        # two updates are far shorter, and then no wall can lie on them (first_wall_on).
+        edged = np.pad(~self.walls, 1, constant_values=False)
+        self._wall_dist = ndimage.distance_transform_edt(edged)[1:-1, 1:-1] * self.resolution_m
         self._link_cache = {}
         self._wall_grids = {}
 
@@ -166,6 +173,9 @@ class FreeSpace:
         length = math.hypot(dx, dy)
         if length == 0.0:
             return None
+        r0, c0 = self.cell_of(*p0)
+        if self._inside(r0, c0) and self._wall_dist[r0, c0] > length + 1.5 * self.resolution_m:
+            return None  # the nearest wall is further than the whole move
         n = max(2, math.ceil(length / (self.resolution_m * 0.25)))
         s = np.arange(1, n + 1) / n
         xs = p0[0] + s * dx
@@ -258,14 +268,17 @@ class FreeSpace:
     # ---- vectorised look-ups for the particle filter -------------------------------------------
     def allowed_many(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
         """:meth:`allowed` for arrays of points (bool array)."""
-        res = self.resolution_m
-        rows = np.floor((ys - self.origin_xy[1]) / res).astype(np.int64)
-        cols = np.floor((xs - self.origin_xy[0]) / res).astype(np.int64)
+        inv = 1.0 / self.resolution_m
         nr, nc = self.shape
-        inside = (rows >= 0) & (rows < nr) & (cols >= 0) & (cols < nc)
-        out = np.zeros(xs.shape, dtype=bool)
-        out[inside] = self._allowed[rows[inside], cols[inside]]
-        return out
+        # +1 for the padding; truncation is floor here, as everything below 1 lands in padding.
+        # (np.minimum/np.maximum: np.clip's Python wrapper costs more than the arithmetic.)
+        rows = ((ys - self.origin_xy[1]) * inv + 1.0).astype(np.int64)
+        cols = ((xs - self.origin_xy[0]) * inv + 1.0).astype(np.int64)
+        np.minimum(np.maximum(rows, 0, out=rows), nr + 1, out=rows)
+        np.minimum(np.maximum(cols, 0, out=cols), nc + 1, out=cols)
+        rows *= nc + 2
+        rows += cols
+        return self._allowed_pad.take(rows)
 
     def wall_m_many(
         self, xs: np.ndarray, ys: np.ndarray, anchor_id: str, anchor_xy: tuple[float, float]
@@ -281,11 +294,27 @@ class FreeSpace:
         if grid is None:
             grid = self._wall_grid(anchor_xy)
             self._wall_grids[key] = grid
-        rows = np.floor((ys - self.origin_xy[1]) / WALL_GRID_M).astype(np.int64)
-        cols = np.floor((xs - self.origin_xy[0]) / WALL_GRID_M).astype(np.int64)
-        np.clip(rows, 0, grid.shape[0] - 1, out=rows)
-        np.clip(cols, 0, grid.shape[1] - 1, out=cols)
-        return grid[rows, cols]
+        gr, gc = grid.shape
+        # Truncation instead of floor: only points left of or below the grid differ, and the
+        # clip puts those in the first row or column either way.
+        rows = ((ys - self.origin_xy[1]) * (1.0 / WALL_GRID_M)).astype(np.int64)
+        cols = ((xs - self.origin_xy[0]) * (1.0 / WALL_GRID_M)).astype(np.int64)
+        np.minimum(np.maximum(rows, 0, out=rows), gr - 1, out=rows)
+        np.minimum(np.maximum(cols, 0, out=cols), gc - 1, out=cols)
+        rows *= gc
+        rows += cols
+        return grid.ravel().take(rows)
+
+    def wall_m_at(self, x_m: float, y_m: float, anchor_id: str, anchor_xy: tuple[float, float]) -> float:
+        """:meth:`wall_m_many` for one point, without array overhead (the EKF's per-range look-up)."""
+        key = (anchor_id, float(anchor_xy[0]), float(anchor_xy[1]))
+        grid = self._wall_grids.get(key)
+        if grid is None:
+            grid = self._wall_grid(anchor_xy)
+            self._wall_grids[key] = grid
+        r = min(max(math.floor((y_m - self.origin_xy[1]) / WALL_GRID_M), 0), grid.shape[0] - 1)
+        c = min(max(math.floor((x_m - self.origin_xy[0]) / WALL_GRID_M), 0), grid.shape[1] - 1)
+        return float(grid[r, c])
 
     def _wall_grid(self, anchor_xy: tuple[float, float]) -> np.ndarray:
         """Wall metres from every coarse cell centre to the anchor (float32 grid).

@@ -41,6 +41,20 @@ _OUTLIER_SPAN_M = 4.0
 #: Shortest exponential delay mean used for a wall link (m): keeps the likelihood finite.
 _MIN_DELAY_M = 0.02
 
+#: Heading-aided motion: 1σ of a particle's walking direction against the IMU heading (head
+#: turned against the body, compass error), its random walk per √s, the sideways speed (1σ,
+#: stationary) and how fast it fades, and the fastest walk backwards.
+HEADING_OFFSET_RAD = math.radians(10.0)
+HEADING_WALK_RAD = math.radians(3.0)
+HEADING_LATERAL_MPS = 0.05
+HEADING_LATERAL_TAU_S = 0.5
+HEADING_BACK_MPS = 0.2
+#: Standing and walking (heading-aided model): rates (per particle and second) of stopping and
+#: of setting off, and the pace a particle sets off at (uniform, m/s).
+STAND_RATE_HZ = 0.3
+WALK_RATE_HZ = 0.1
+START_PACE_MPS = (0.3, 1.2)
+
 
 class MapParticleFilter:
     """Position/velocity particles ``[x, y, vx, vy]`` in allowed space of one floor plan.
@@ -65,6 +79,12 @@ class MapParticleFilter:
         self.rng = rng
         self.x = np.zeros((n, 4))
         self.logw = np.full(n, -math.log(n))
+        self._w: np.ndarray | None = None  # normalised weights, while logw has not changed since
+        self.delta = np.zeros(n)  # per particle: its walking direction minus the heading (rad)
+        self.still = np.zeros(n, dtype=bool)  # per particle: standing still (heading-aided model)
+        # per particle, heading-aided model: speed along its own direction and sideways (m/s)
+        self._along: np.ndarray | None = None
+        self._side: np.ndarray | None = None
         self.t: float | None = None
 
     # ---- state -------------------------------------------------------------------------------
@@ -85,8 +105,24 @@ class MapParticleFilter:
             pts = pts[rng.integers(len(pts), size=n)]
         self.x[:, :2] = pts[:n]
         self.x[:, 2:] = vel_sigma_mps * rng.standard_normal((n, 2))
+        self.delta = HEADING_OFFSET_RAD * rng.standard_normal(n)
+        self.still = rng.random(n) < 0.5
+        self.x[self.still, 2:] = 0.0
+        self._along = self._side = None
         self.logw[:] = -math.log(n)
+        self._w = None
         self.t = t
+        return True
+
+    def set_free_space(self, free_space: FreeSpace) -> bool:
+        """Move to another plan of the same floor; particles now in disallowed space lose their
+        weight. False (and unchanged) when none would be left."""
+        ok = free_space.allowed_many(self.x[:, 0], self.x[:, 1]) & np.isfinite(self.logw)
+        if not ok.any():
+            return False
+        self.fs = free_space
+        self.logw[~ok] = -np.inf
+        self._w = None
         return True
 
     def moments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -97,28 +133,91 @@ class MapParticleFilter:
         return m[:2], (d * w[:, None]).T @ d, m[2:]
 
     def _weights(self) -> np.ndarray:
+        if self._w is not None:
+            return self._w  # as the last update left them
         lw = self.logw - self.logw.max()
         w = np.exp(lw)
         return w / w.sum()
 
     # ---- steps -------------------------------------------------------------------------------
-    def predict_to(self, t: float) -> None:
-        """Move every particle to ``t``; particles ending in walls or off the map get no weight."""
+    def predict_to(self, t: float, heading_deg: float | None = None) -> None:
+        """Move every particle to ``t``; particles ending in walls or off the map get no weight.
+
+        With ``heading_deg`` (the wearer's compass bearing, from the IMU) each particle walks
+        along that heading plus its own offset (head against body, compass error): its speed
+        along it changes with ``accel_sigma_mps2``, its sideways speed is small and fades
+        (:data:`HEADING_LATERAL_MPS`, :data:`HEADING_LATERAL_TAU_S`). Without, constant velocity
+        with white acceleration in any direction.
+        """
         assert self.t is not None
         dt = t - self.t
         if dt <= 0.0:
             return
         x = self.x
-        a = self.accel * self.rng.standard_normal((self.n, 2))
-        x[:, :2] += x[:, 2:] * dt + 0.5 * a * dt * dt
-        x[:, 2:] += a * dt
-        speed = np.hypot(x[:, 2], x[:, 3])
-        fast = speed > _MAX_SPEED_MPS
-        if fast.any():
-            x[fast, 2:] *= (_MAX_SPEED_MPS / speed[fast])[:, None]
+        rng = self.rng
+        if heading_deg is None:
+            self._along = self._side = None
+            a = self.accel * rng.standard_normal((self.n, 2))
+            x[:, :2] += x[:, 2:] * dt + 0.5 * a * dt * dt
+            x[:, 2:] += a * dt
+            speed = np.hypot(x[:, 2], x[:, 3])
+            fast = speed > _MAX_SPEED_MPS
+            if fast.any():
+                x[fast, 2:] *= (_MAX_SPEED_MPS / speed[fast])[:, None]
+        else:
+            self._walk_along(dt, heading_deg)
         ok = self.fs.allowed_many(x[:, 0], x[:, 1])
-        self.logw[~ok] = -np.inf
+        if not ok.all():
+            self.logw[~ok] = -np.inf
+            self._w = None
         self.t = t
+
+    def _walk_along(self, dt: float, heading_deg: float) -> None:
+        """The heading-aided step of :meth:`predict_to` (vectorised: one array op per line)."""
+        x = self.x
+        rng = self.rng
+        n = self.n
+        z = rng.standard_normal((3, n))
+        u = rng.random(n)
+        delta = self.delta
+        delta += (HEADING_WALK_RAD * math.sqrt(dt)) * z[0]
+        th = delta + math.radians(heading_deg)
+        ux, uy = np.sin(th), np.cos(th)  # compass: 0 = +y, 90 = +x
+        vx0, vy0 = x[:, 2].copy(), x[:, 3].copy()
+        if self._along is None or self._side is None:
+            # The first heading: the velocities so far, split along and across it.
+            self._along = vx0 * ux + vy0 * uy
+            self._side = vx0 * uy - vy0 * ux
+        # A walker who turns keeps their pace: the speed is kept along the particle's own
+        # direction, which turns with the heading.
+        along, side = self._along, self._side
+        along += (self.accel * dt) * z[1]
+        np.minimum(np.maximum(along, -HEADING_BACK_MPS, out=along), _MAX_SPEED_MPS, out=along)
+        fade = math.exp(-dt / HEADING_LATERAL_TAU_S)
+        side *= fade
+        side += (HEADING_LATERAL_MPS * math.sqrt(1.0 - fade * fade)) * z[2]
+        if STAND_RATE_HZ > 0.0:
+            # Standing still is a state of its own (a person waits, listens, turns on the
+            # spot): a standing particle does not move at all, so standing averages ranges for
+            # as long as it lasts. Particles set off and stop at random.
+            p_start = 1.0 - math.exp(-WALK_RATE_HZ * dt)
+            p_stop = 1.0 - math.exp(-STAND_RATE_HZ * dt)
+            still = np.where(self.still, u >= p_start, u < p_stop)
+            start = self.still & ~still
+            if start.any():
+                along[start] = rng.uniform(*START_PACE_MPS, int(start.sum()))
+                side[start] = 0.0
+            self.still = still
+            moving = ~still
+            along *= moving
+            side *= moving
+        vx = along * ux + side * uy
+        vy = along * uy - side * ux
+        half = 0.5 * dt
+        x[:, 0] += half * (vx0 + vx)
+        x[:, 1] += half * (vy0 + vy)
+        x[:, 2] = vx
+        x[:, 3] = vy
 
     def update(
         self,
@@ -142,27 +241,57 @@ class MapParticleFilter:
         """
         x = self.x
         ax, ay, az = float(anchor_xyz[0]), float(anchor_xyz[1]), float(anchor_xyz[2])
-        d = np.sqrt((x[:, 0] - ax) ** 2 + (x[:, 1] - ay) ** 2 + (z_m - az) ** 2)
-        e = range_m - d
-        wall = self.fs.wall_m_many(x[:, 0], x[:, 1], anchor_id, (ax, ay))
-        share = np.minimum(wall / 0.5, 1.0)
-        sig = np.sqrt(sigma_m**2 + (wall_sigma_m * share) ** 2)
-        mu = np.maximum(np.minimum(delay_m_per_m * wall, delay_max_m), _MIN_DELAY_M)
-        # Exponentially modified Gaussian, log density: log λ + λ²σ²/2 − λe + log Φ((e − λσ²)/σ).
-        lam = 1.0 / mu
-        emg = np.log(lam) + 0.5 * (lam * sig) ** 2 - lam * e + log_ndtr((e - lam * sig * sig) / sig)
-        gauss = -0.5 * (e / sig) ** 2 - np.log(sig * math.sqrt(2.0 * math.pi))
-        ll = np.where(wall > 0.0, emg, gauss)
-        ll = np.logaddexp(ll + math.log1p(-outlier_share), math.log(outlier_share / _OUTLIER_SPAN_M))
-        self.logw += ll
-        top = self.logw.max()
+        xs, ys = x[:, 0], x[:, 1]
+        dx = xs - ax
+        dy = ys - ay
+        d2 = dx * dx
+        d2 += dy * dy
+        d2 += (z_m - az) ** 2
+        e = range_m - np.sqrt(d2)
+        wall = self.fs.wall_m_many(xs, ys, anchor_id, (ax, ay))
+        walled = wall > 0.0
+        n_walled = int(np.count_nonzero(walled))
+        # A line-of-sight particle: Gaussian (its σ is the plain range noise).
+        if n_walled < self.n:
+            gauss = (-0.5 / sigma_m**2) * (e * e)
+            gauss -= math.log(sigma_m * math.sqrt(2.0 * math.pi))
+        if n_walled:
+            # Through a wall: exponentially modified Gaussian, log density
+            # log λ + λ²σ²/2 − λe + log Φ((e − λσ²)/σ), with σ and λ from the wall length.
+            share = np.minimum(wall * 2.0, 1.0)
+            share *= wall_sigma_m
+            var = share * share
+            var += sigma_m**2
+            sig = np.sqrt(var)
+            mu = np.minimum(delay_m_per_m * wall, max(delay_max_m, _MIN_DELAY_M))
+            lam = 1.0 / np.maximum(mu, _MIN_DELAY_M, out=mu)
+            emg = np.log(lam)
+            emg += 0.5 * lam * lam * var
+            emg -= lam * e
+            emg += log_ndtr((e - lam * var) / sig)
+            ll = emg if n_walled == self.n else np.where(walled, emg, gauss)
+        else:
+            ll = gauss
+        # Mixed with the uniform outlier share, in probability space (ll is bounded above by the
+        # Gaussian's peak, so exp cannot overflow; an underflow leaves the outlier share).
+        lik = np.exp(ll)
+        lik *= 1.0 - outlier_share
+        lik += outlier_share / _OUTLIER_SPAN_M
+        ll = np.log(lik)
+        logw = self.logw
+        logw += ll
+        self._w = None
+        top = logw.max()
         if not math.isfinite(top):
             return False
-        self.logw -= top
-        w = np.exp(self.logw)
-        w /= w.sum()
-        if 1.0 / float(w @ w) < _ESS_SHARE * self.n:
+        logw -= top
+        w = np.exp(logw)
+        total = float(w.sum())
+        w /= total
+        if _ESS_SHARE * self.n * float(w @ w) > 1.0:  # effective sample size 1/Σw² < share·n
             self._resample(w)
+        else:
+            self._w = w
         return True
 
     def _resample(self, w: np.ndarray) -> None:
@@ -172,8 +301,13 @@ class MapParticleFilter:
         idx = np.searchsorted(np.cumsum(w), pos)
         np.minimum(idx, n - 1, out=idx)
         x = self.x[idx]
+        self.delta = self.delta[idx]
+        self.still = self.still[idx]
+        if self._along is not None and self._side is not None:
+            self._along, self._side = self._along[idx], self._side[idx]
         j = x[:, :2] + _ROUGHEN_M * self.rng.standard_normal((n, 2))
         ok = self.fs.allowed_many(j[:, 0], j[:, 1])
         x[ok, :2] = j[ok]
         self.x = x
         self.logw = np.full(n, -math.log(n))
+        self._w = np.full(n, 1.0 / n)

@@ -59,6 +59,15 @@ _PF_SEED = 13
 #: Smallest 1σ spread of a new particle cloud around the robust fix that starts a track (m).
 _PF_INIT_SIGMA_M = 0.3
 
+#: A new particle cloud gives valid fixes once ranges from this many anchors have weighed it.
+_PF_SETTLE_ANCHORS = 3
+
+#: A jump fix must be confirmed by an independent one within this long (s).
+_JUMP_CONFIRM_S = 2.0
+
+#: A heading older than this (s) is not used as the direction of motion.
+_HEADING_STALE_S = 0.5
+
 #: A wall link's spread below its expected bias, as a share of ``wall_sigma_m`` (above: 2 − it).
 _SHORT_SHARE = 0.6
 
@@ -136,6 +145,8 @@ class Positioner:
         self._outcomes: deque[bool] = deque(maxlen=3 * self._round)  # True = gated
         self._innov: deque[float] = deque(maxlen=2 * self._round)
         self._gated_run: set[str] = set()  # anchors gated since the last applied range
+        # A jump fix waiting for an independent one: (time, fix, time of each range it used).
+        self._jump_cand: tuple[float, Solution, dict[str, float]] | None = None
         self._z_est: float | None = self.tag_height_m
         self._prev_xy: tuple[float, float] | None = None  # last constrained estimate
         self._link_sigma: dict[str, float] = {}  # range noise (1σ) last used per anchor
@@ -148,6 +159,8 @@ class Positioner:
         self._pf_xy: tuple[float, float] = (0.0, 0.0)  # the cloud's mean, kept out of walls
         self._pf_sigma = 0.0  # its 1σ horizontal spread
         self._pf_rng = np.random.default_rng(_PF_SEED)
+        self._pf_weighed_by: set[str] = set()  # anchors whose ranges weighed the cloud since its start
+        self._heading: tuple[float, float] | None = None  # (t, compass bearing) from the IMU
         self.last_ranges = {}
 
     def update(self, rng: Range) -> Fix | None:
@@ -165,13 +178,37 @@ class Positioner:
             self._count("solver_failed")
             return None
 
+    def set_heading(self, t: float, bearing_deg: float) -> None:
+        """The wearer's heading (map compass bearing, degrees) from the IMU at time ``t``.
+
+        The particle filter takes it as the direction the wearer walks in (docs/positioning.md,
+        "Heading-aided motion"); a heading older than ``heading_stale_s`` is not used.
+        """
+        try:
+            t, b = float(t), float(bearing_deg)
+        except (TypeError, ValueError):
+            return
+        if math.isfinite(t) and math.isfinite(b):
+            self._heading = (t, b % 360.0)
+
+    def _heading_at(self, t: float) -> float | None:
+        h = self._heading
+        if h is None or abs(t - h[0]) > _HEADING_STALE_S:
+            return None
+        return h[1]
+
     def set_free_space(self, free_space: FreeSpace | None) -> None:
         """Use another floor plan (the map was reloaded); the track itself is kept."""
         self.free_space = free_space
         self._prev_xy = None
         if self._ekf is not None and self._uses_particles():
-            # The cloud lived in the old plan's free space: start a new one around the estimate.
-            self._pf_start(self._ekf)
+            # Furniture moved: the cloud moves to the new plan and drops the particles that are
+            # now inside something; only when none is left does it start again from the EKF.
+            assert free_space is not None
+            if self._pf is None or not self._pf.set_free_space(free_space):
+                self._pf_start(self._ekf)
+            else:
+                self._pf_sync(self._ekf)
         elif not self._uses_particles():
             self._pf = None
 
@@ -459,7 +496,7 @@ class Positioner:
             self._count("gated")
             self._outcomes.append(True)
             self._gated_run.add(anchor)
-            jumped = self._jump_fix(t, ekf)
+            jumped = self._confirmed_jump(t, self._jump_fix(t, ekf))
             if jumped is not None:
                 # An independent, self-consistent fix from every anchor disagrees with the track:
                 # the track is what is wrong (it followed a reflection, or the tag was carried).
@@ -494,6 +531,7 @@ class Positioner:
         pos = ekf.position
         sigma = max(ekf.horizontal_sigma_m / math.sqrt(2.0), _PF_INIT_SIGMA_M)
         self._pf = pf if pf.init(ekf.t, (float(pos[0]), float(pos[1])), sigma) else None
+        self._pf_weighed_by = set()
         if self._pf is not None:
             self._pf_sync(ekf)
 
@@ -502,7 +540,7 @@ class Positioner:
         p = self.params
         pf = self._pf
         assert pf is not None
-        pf.predict_to(t)
+        pf.predict_to(t, self._heading_at(t))
         ok = pf.update(
             anchor,
             self._xyz[anchor],
@@ -519,6 +557,7 @@ class Positioner:
             self._count("pf_restart")
             self._pf_start(ekf)
             return
+        self._pf_weighed_by.add(anchor)
         self._pf_sync(ekf)
 
     def _pf_sync(self, ekf: RangeEKF) -> None:
@@ -552,7 +591,7 @@ class Positioner:
         var = var_long = sigma**2
         if self.free_space is not None:
             a = self._by_id[anchor]
-            wall = self.free_space.wall_m((float(pos[0]), float(pos[1])), anchor, (a.x_m, a.y_m))
+            wall = self.free_space.wall_m_at(float(pos[0]), float(pos[1]), anchor, (a.x_m, a.y_m))
             if wall > 0.0:
                 range_m -= min(p.wall_bias_m_per_m * wall, p.wall_bias_max_m)
                 w = p.wall_sigma_m * min(1.0, wall / _FULL_WALL_M)
@@ -610,6 +649,31 @@ class Positioner:
         if dist <= max(p.gate_sigma * ekf.horizontal_sigma_m, p.nlos_gate_m) + sol.error_m:
             return None
         return sol
+
+    def _confirmed_jump(self, t: float, sol: Solution | None) -> Solution | None:
+        """A jump fix only when a second one, from none of the same ranges, agrees with it.
+
+        Through walls a reflection (+0.5..3 m) on two links of one round can make a robust fix
+        from four anchors look self-consistent far from the truth; two independent rounds
+        doing so at the same place are what a real jump (a wrong track, a carried tag) gives.
+        """
+        if sol is None:
+            return None
+        fresh = self._fresh(t)
+        cand = self._jump_cand
+        if cand is not None:
+            t0, first, used = cand
+            newer = all(fresh[a][0] > used.get(a, -math.inf) for a in fresh)
+            if t - t0 <= _JUMP_CONFIRM_S and newer:
+                if math.hypot(sol.x_m - first.x_m, sol.y_m - first.y_m) <= max(
+                    self.params.nlos_gate_m, first.error_m + sol.error_m
+                ):
+                    self._jump_cand = None
+                    return sol
+            elif not newer and t - t0 <= _JUMP_CONFIRM_S:
+                return None  # still waiting for a round of new ranges
+        self._jump_cand = (t, sol, {a: v[0] for a, v in fresh.items()})
+        return None
 
     def _alive_ids(self) -> list[str]:
         """Anchors heard within the last few rounds of ranges: the ones the source ranges with now."""
@@ -738,6 +802,11 @@ class Positioner:
         if len(fresh) < 3:
             valid = False
             notes.append(f"only {len(fresh)} anchor(s) heard recently")
+        elif self._pf is not None and len(self._pf_weighed_by) < _PF_SETTLE_ANCHORS:
+            # A new cloud is spread around one robust fix, which through walls can be a metre
+            # off: the cloud's own answer needs ranges from a few anchors first.
+            valid = False
+            notes.append("settling after a (re)start")
         if not err <= p.max_error_m:
             valid = False
             notes.append(f"uncertain position (error {err:.2f} m)")

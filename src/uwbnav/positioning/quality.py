@@ -46,8 +46,18 @@ def weighted_error_m(anchors_xyz: np.ndarray, p: np.ndarray, sigmas_m: np.ndarra
     """
     k = 2 if planar else 3
     diff = p - anchors_xyz
-    dist = np.maximum(np.linalg.norm(diff, axis=1), 1e-6)
+    dist = np.maximum(np.sqrt(np.einsum("ij,ij->i", diff, diff)), 1e-6)
     j = diff[:, :k] / (dist * np.maximum(sigmas_m, 1e-6))[:, None]
+    if k == 2:
+        # Closed form of trace((JᵀJ)⁻¹) for 2 × 2: this runs on every filter fix.
+        a = float(j[:, 0] @ j[:, 0])
+        b = float(j[:, 0] @ j[:, 1])
+        c = float(j[:, 1] @ j[:, 1])
+        det = a * c - b * b
+        if not det > 1e-12 * max(a * c, 1e-300):
+            return math.inf
+        var = (a + c) / det
+        return math.sqrt(var) if var >= 0 else math.inf
     try:
         cov = np.linalg.inv(j.T @ j)
     except np.linalg.LinAlgError:

@@ -177,7 +177,13 @@ def _walk_positions(path_xy: Sequence[tuple[float, float]], speed: float, settle
 
 
 def scripted_walk(
-    map_name: str, seed: int, *, min_trip_m: float = 8.0, radio: Any = None, positioning: Any = None
+    map_name: str,
+    seed: int,
+    *,
+    min_trip_m: float = 8.0,
+    radio: Any = None,
+    positioning: Any = None,
+    heading: bool = True,
 ) -> ScriptedWalk:
     """Positioning alone on a walk along a planned route (no guidance, no walker model).
 
@@ -187,13 +193,15 @@ def scripted_walk(
     requests every 0.25 s when ``uwb.anchor_select = "map"``) ranges from the true position;
     the daemon's own ``Positioner`` (``build_navigator`` of the sim config) turns them into
     fixes. What guidance does, or whether a trip would arrive, cannot change these figures.
-    ``radio`` (a ``RadioParams``) and ``positioning`` (a ``PositioningParams``) override the
-    defaults, for experiments.
+    With ``heading`` the sim IMU's headings (20 Hz, noise and drift) reach the Positioner as
+    the daemon's navigator hands them on. ``radio`` (a ``RadioParams``) and ``positioning`` (a
+    ``PositioningParams``) override the defaults, for experiments.
     """
     import time
 
     from uwbnav.errors import MapError
     from uwbnav.planning import RoutePlanner
+    from uwbnav.sim.imu import Imu, ImuParams
     from uwbnav.sim.radio import Radio, RadioParams, sim_anchors
     from uwbnav.sim.trial import _sim_config, build_daemon, bundled_map, room_occupancy
     from uwbnav.sim.world import ANCHOR_REQUEST_S, make_rngs
@@ -211,7 +219,7 @@ def scripted_walk(
         )  # fmt: skip
     navmap = nav.navmap
     occ = room_occupancy(navmap, path)
-    rng_world, rng_radio, _, rng_speed = make_rngs(seed)
+    rng_world, rng_radio, rng_imu, rng_speed = make_rngs(seed)
     planner = RoutePlanner(navmap)
     x0, x1, y0, y1 = occ.extent_m
     route = None
@@ -231,13 +239,19 @@ def scripted_walk(
     tag_h = float(cfg.uwb.tag_height_m or 1.7)
     radio_ = Radio(sim_anchors(navmap.anchors), occ, radio or RadioParams(), rng_radio)
     ask = getattr(cfg.uwb, "anchor_select", "bridge") == "map"
+    heading_offset = float(cfg.imu.heading_offset_deg)
     t_end = truth[-1][0]
     ts = np.array([p[0] for p in truth])
     fixes: list[tuple[float, float, float, bool]] = []
     times: list[float] = []
     next_req = -math.inf
+    imu = Imu(ImuParams(), rng_imu, heading_offset_deg=heading_offset)
     while radio_.next_t <= t_end:
         t = radio_.next_t
+        while heading and imu.next_t <= t:
+            j = min(int(np.searchsorted(ts, imu.next_t)), len(truth) - 1)
+            h = imu.measure(truth[j][3])
+            pos.set_heading(h.t, (h.yaw_deg + heading_offset) % 360.0)
         i = min(int(np.searchsorted(ts, t)), len(truth) - 1)
         _, x, y, b = truth[i]
         if ask and t >= next_req:
