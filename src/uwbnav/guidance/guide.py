@@ -199,7 +199,20 @@ class Guide:
             self._check_health(t, out)
             return out
         if self._trip == TripState.WALK and not self.motion.walking:
+            go = self._go_heard_t
             self._to_orient()
+            # a "go" already said is being acted on: the look-ahead must still count them as
+            # setting off, or a map change that blocks their way stops them only once it sees
+            # them walking -- and if the way it sent them is no longer clear, "Stop." now
+            self._go_heard_t = go
+            m = self.motion
+            pos = m.stand_xy or m.pos
+            if go is not None and pos is not None and m.heading is not None:
+                walk = self._walk_off_m()
+                if self.probe.run_m(pos, m.heading, self._go_need_m(pos), walk) < walk:
+                    self._halt(t, out)
+                    self._check_health(t, out)
+                    return out
         # a new route under a turn being carried out: the turn's target is from the old one
         if self._trip == TripState.TURN:
             self._to_orient()
