@@ -76,3 +76,23 @@ def test_a_new_particle_cloud_settles_on_a_few_anchors_before_its_fixes_are_vali
     assert not first.valid and "settling" in first.note
     assert fixes[-1].valid
     assert (fixes[-1].x_m, fixes[-1].y_m) == pytest.approx((3.0, 4.0), abs=0.15)
+
+
+def test_without_a_fix_the_bridge_is_asked_for_anchors_off_the_line_it_found():
+    """Four anchors on the centre line of a long corridor give no 2-D fix at all: the tag would
+    wait for ever. From the nearest anchor heard, the choice adds one off that line."""
+    from uwbnav.positioning import Anchor
+    from uwbnav.records import Range
+
+    line = [Anchor(f"L{i}", 1.0, 10.0 * i, 2.5) for i in range(4)]
+    side = [Anchor("S1", 9.0, 25.0, 2.5), Anchor("S2", 9.0, 5.0, 2.5)]
+    g = np.zeros((400, 100), dtype=bool)
+    fs = FreeSpace.from_grid(g, 0.1)
+    pos = Positioner(line + side, tag_height_m=H, free_space=fs)
+    tag = (1.4, 26.0)
+    for k in range(16):
+        a = line[k % 4]
+        r = float(np.linalg.norm(np.array(a.xyz) - np.array((*tag, H))))
+        assert pos.update(Range(0.125 * k, a.id, r)) is None  # collinear: no fix
+    ask = pos.preferred_anchors()
+    assert len(ask) == 4 and "S1" in ask

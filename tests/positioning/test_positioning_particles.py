@@ -105,3 +105,18 @@ def test_resampling_keeps_each_particles_heading_offset_and_state():
     pf._resample(w)
     assert set(pf.delta) <= {10.0, 11.0}
     assert np.all(pf.still == (pf.delta == 10.0))
+
+
+def test_an_injected_share_lets_a_stuck_cloud_follow_the_ranges_again():
+    fs = _open_room()
+    pf = MapParticleFilter(fs, n=300, accel_sigma_mps2=1.0, rng=np.random.default_rng(5))
+    assert pf.init(0.0, (2.0, 2.0), 0.2)  # the cloud started a few metres off
+    anchors = [np.array(a) for a in ((0.0, 0.0, 2.5), (10.0, 0.0, 2.5), (0.0, 10.0, 2.5))]
+    truth = np.array([6.0, 6.0, 1.7])
+    assert pf.inject((6.1, 5.9), 0.3, 0.3) > 50
+    for k in range(1, 25):
+        pf.predict_to(0.125 * k)
+        a = anchors[k % 3]
+        pf.update(str(k % 3), a, 1.7, float(np.linalg.norm(a - truth)), **_kw())
+    m, _, _ = pf.moments()
+    assert np.hypot(m[0] - 6.0, m[1] - 6.0) < 0.2

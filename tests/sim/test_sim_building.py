@@ -62,3 +62,15 @@ def test_fix_quality_counts_coverage_errors_and_fixes_in_walls():
     assert q["in_wall"] == 1 and q["in_furniture"] == 0
     assert math.isclose(q["error_max_m"], 0.55, abs_tol=1e-6)
     assert 0.75 < q["coverage"] < 0.9
+
+
+def test_a_trip_without_a_single_fix_counts_as_uncovered_not_as_missing():
+    world = Occupancy(np.zeros((20, 20), dtype=bool), 0.1)
+    track = [(0.0, 0.5, 0.5, 90.0), (10.0, 0.5, 0.5, 90.0)]
+    good = [(0.5 * k, 0.5, 0.5, True) for k in range(21)]
+    q = fix_quality([_Trip(good, track, world), _Trip([], track, world)])
+    assert q["no_fix_trips"] == 1
+    assert math.isclose(q["coverage"], 0.5, abs_tol=1e-6)
+    far = [(0.5 * k, 0.5 + (0.7 if k == 5 else 0.0), 0.5, True) for k in range(21)]
+    q = fix_quality([_Trip(far, track, world)])
+    assert q["over_0_6_m"] == 1 and q["trips_over_0_6_m"] == 1

@@ -52,8 +52,13 @@ HEADING_BACK_MPS = 0.2
 #: Standing and walking (heading-aided model): rates (per particle and second) of stopping and
 #: of setting off, and the pace a particle sets off at (uniform, m/s).
 STAND_RATE_HZ = 0.3
-WALK_RATE_HZ = 0.1
+WALK_RATE_HZ = 0.2
 START_PACE_MPS = (0.3, 1.2)
+#: The wearer's own pace, learnt while the cloud clearly walks: this share of particles that
+#: set off take it (± the spread), and how fast it follows (weight per walking step).
+PACE_SHARE = 0.7
+PACE_SIGMA_MPS = 0.1
+PACE_EMA = 0.02
 
 
 class MapParticleFilter:
@@ -81,6 +86,7 @@ class MapParticleFilter:
         self.logw = np.full(n, -math.log(n))
         self._w: np.ndarray | None = None  # normalised weights, while logw has not changed since
         self.delta = np.zeros(n)  # per particle: its walking direction minus the heading (rad)
+        self.pace_mps: float | None = None  # the wearer's walking pace, once learnt
         self.still = np.zeros(n, dtype=bool)  # per particle: standing still (heading-aided model)
         # per particle, heading-aided model: speed along its own direction and sideways (m/s)
         self._along: np.ndarray | None = None
@@ -205,12 +211,20 @@ class MapParticleFilter:
             still = np.where(self.still, u >= p_start, u < p_stop)
             start = self.still & ~still
             if start.any():
-                along[start] = rng.uniform(*START_PACE_MPS, int(start.sum()))
+                k = int(start.sum())
+                pace = rng.uniform(*START_PACE_MPS, k)
+                if self.pace_mps is not None and PACE_SHARE > 0.0:
+                    # A person sets off at their own pace: most new walkers take the one learnt.
+                    own = rng.random(k) < PACE_SHARE
+                    pace[own] = self.pace_mps + PACE_SIGMA_MPS * rng.standard_normal(int(own.sum()))
+                along[start] = pace
                 side[start] = 0.0
             self.still = still
             moving = ~still
             along *= moving
             side *= moving
+        if PACE_SHARE > 0.0:
+            self._learn_pace(along, still if STAND_RATE_HZ > 0.0 else None)
         vx = along * ux + side * uy
         vy = along * uy - side * ux
         half = 0.5 * dt
@@ -218,6 +232,18 @@ class MapParticleFilter:
         x[:, 1] += half * (vy0 + vy)
         x[:, 2] = vx
         x[:, 3] = vy
+
+    def _learn_pace(self, along: np.ndarray, still: np.ndarray | None) -> None:
+        """Follow the cloud's walking pace while it is clearly walking (slow average)."""
+        w = self._weights()
+        walking = w if still is None else w * ~still
+        share = float(walking.sum())
+        if share < 0.7:
+            return
+        v = float(walking @ along) / share
+        if v < START_PACE_MPS[0]:
+            return
+        self.pace_mps = v if self.pace_mps is None else self.pace_mps + PACE_EMA * (v - self.pace_mps)
 
     def update(
         self,
@@ -293,6 +319,30 @@ class MapParticleFilter:
         else:
             self._w = w
         return True
+
+    def inject(self, xy: tuple[float, float], sigma_m: float, share: float) -> int:
+        """Replace ``share`` of the particles by new ones around ``xy`` (sensor resetting).
+
+        For a cloud stuck where the ranges no longer are (it started from a bad fix, or it
+        followed reflections into the next room): the cloud is resampled, then that share is
+        drawn anew in allowed space around the other estimate, standing still; the ranges that
+        follow decide between the old and the new. Returns how many were placed.
+        """
+        self._resample(self._weights())
+        n_new = round(share * self.n)
+        cand = np.asarray(xy) + sigma_m * self.rng.standard_normal((4 * n_new, 2))
+        cand = cand[self.fs.allowed_many(cand[:, 0], cand[:, 1])][:n_new]
+        k = len(cand)
+        if k:
+            idx = self.rng.choice(self.n, size=k, replace=False)
+            self.x[idx, :2] = cand
+            self.x[idx, 2:] = 0.0
+            self.still[idx] = True
+            self.delta[idx] = HEADING_OFFSET_RAD * self.rng.standard_normal(k)
+            if self._along is not None and self._side is not None:
+                self._along[idx] = 0.0
+                self._side[idx] = 0.0
+        return k
 
     def _resample(self, w: np.ndarray) -> None:
         """Systematic resampling, then a little jitter (kept only where it stays allowed)."""

@@ -59,8 +59,20 @@ _PF_SEED = 13
 #: Smallest 1σ spread of a new particle cloud around the robust fix that starts a track (m).
 _PF_INIT_SIGMA_M = 0.3
 
+#: Ranges heard within this long (s) locate a tag that has no fix yet, for the anchor choice.
+_ROUGH_RECENT_S = 3.0
+
 #: A new particle cloud gives valid fixes once ranges from this many anchors have weighed it.
 _PF_SETTLE_ANCHORS = 3
+
+#: The cloud and the EKF disagree when further apart than this (m) and 3× their joint spread;
+#: then this share of the cloud is drawn anew around the EKF, at most this often (s).
+_PF_EKF_GAP_M = 1.0
+_PF_INJECT_SHARE = 0.3
+_PF_INJECT_EVERY_S = 1.0
+
+#: After the map had to move the estimate too far, fixes stay invalid this long (s).
+_MAP_PUSH_HOLD_S = 1.0
 
 #: A jump fix must be confirmed by an independent one within this long (s).
 _JUMP_CONFIRM_S = 2.0
@@ -151,6 +163,7 @@ class Positioner:
         self._prev_xy: tuple[float, float] | None = None  # last constrained estimate
         self._link_sigma: dict[str, float] = {}  # range noise (1σ) last used per anchor
         self._map_moved_m = 0.0  # how far the map constraint moved the latest estimate
+        self._map_push_t = -math.inf  # when it last moved it further than a fix may be moved
         self._asked_since: dict[str, float] = {}  # anchor -> since when it is asked for, unheard
         self._benched_until: dict[str, float] = {}  # anchor -> not asked for until then
         # The common offset is a property of the radios, not of the track: it survives restarts.
@@ -160,6 +173,9 @@ class Positioner:
         self._pf_sigma = 0.0  # its 1σ horizontal spread
         self._pf_rng = np.random.default_rng(_PF_SEED)
         self._pf_weighed_by: set[str] = set()  # anchors whose ranges weighed the cloud since its start
+        self._pf_disagrees = False  # the cloud and the EKF are further apart than both allow
+        self._pace_mps: float | None = None  # the wearer's walking pace, as the last cloud learnt it
+        self._pf_inject_t = -math.inf
         self._heading: tuple[float, float] | None = None  # (t, compass bearing) from the IMU
         self.last_ranges = {}
 
@@ -255,6 +271,11 @@ class Positioner:
         pos = self._estimate_xy()
         now = self._t_last if self._t_last is not None else 0.0
         if pos is None:
+            # No fix yet: the tag is near the anchor it reads the shortest range to. Choosing
+            # from there keeps a tag whose firmware found four anchors on one line of a long
+            # corridor (no 2-D fix at all) from waiting for ever for a fifth.
+            pos = self._rough_xy(now)
+        if pos is None:
             return tuple(a.id for a in self.anchors)
         scored = []
         for a in self.anchors:
@@ -301,6 +322,14 @@ class Positioner:
             elif now - since > p.select_retry_s:
                 self._benched_until[a] = now + 10.0 * p.select_retry_s
                 del self._asked_since[a]
+
+    def _rough_xy(self, now: float) -> tuple[float, float] | None:
+        """Where the anchor with the shortest recent range hangs (None: nothing heard lately)."""
+        recent = [r for r in self.last_ranges.values() if now - float(r.t) <= _ROUGH_RECENT_S]
+        if not recent:
+            return None
+        a = self._by_id[min(recent, key=lambda r: float(r.range_m)).anchor]
+        return (a.x_m, a.y_m)
 
     def _estimate_xy(self) -> tuple[float, float] | None:
         if self._ekf is not None and self._pf is not None:
@@ -528,10 +557,14 @@ class Positioner:
             accel_sigma_mps2=self.params.accel_sigma_mps2,
             rng=self._pf_rng,
         )
+        if self._pf is not None:
+            self._pace_mps = self._pf.pace_mps
+        pf.pace_mps = self._pace_mps  # the wearer's pace outlives a cloud
         pos = ekf.position
         sigma = max(ekf.horizontal_sigma_m / math.sqrt(2.0), _PF_INIT_SIGMA_M)
         self._pf = pf if pf.init(ekf.t, (float(pos[0]), float(pos[1])), sigma) else None
         self._pf_weighed_by = set()
+        self._pf_disagrees = False
         if self._pf is not None:
             self._pf_sync(ekf)
 
@@ -559,6 +592,30 @@ class Positioner:
             return
         self._pf_weighed_by.add(anchor)
         self._pf_sync(ekf)
+        self._pf_check(t, ekf)
+
+    def _pf_check(self, t: float, ekf: RangeEKF) -> None:
+        """Does the cloud still agree with the ranges-only track? If not, inject particles there.
+
+        A cloud started from a fix a few metres off (three anchors, one reflected) can sit in
+        the wrong room while every new range pulls the EKF back: the cloud's likelihood only
+        compares particles with each other. When the two disagree by more than both spreads
+        allow while the EKF's ranges agree with it, a share of the cloud is drawn anew around the
+        EKF (at most once per second) and the fix is not valid until they agree again.
+        """
+        pf = self._pf
+        assert pf is not None
+        pos = ekf.position
+        gap = math.hypot(self._pf_xy[0] - float(pos[0]), self._pf_xy[1] - float(pos[1]))
+        lim = max(_PF_EKF_GAP_M, 3.0 * math.hypot(self._pf_sigma, ekf.horizontal_sigma_m))
+        ekf_ok = sum(self._outcomes) <= self.params.gated_fraction_max * max(len(self._outcomes), self._round)
+        self._pf_disagrees = gap > lim
+        if self._pf_disagrees and ekf_ok and t - self._pf_inject_t >= _PF_INJECT_EVERY_S:
+            self._pf_inject_t = t
+            sigma = max(ekf.horizontal_sigma_m / math.sqrt(2.0), _PF_INIT_SIGMA_M)
+            if pf.inject((float(pos[0]), float(pos[1])), sigma, _PF_INJECT_SHARE):
+                self._count("pf_inject")
+                self._pf_sync(ekf)
 
     def _pf_sync(self, ekf: RangeEKF) -> None:
         """Keep the cloud's mean (out of walls) and spread: the position the fix reports.
@@ -712,6 +769,8 @@ class Positioner:
         return solve(fixed) if fixed != ranges else sol
 
     def _drop_track(self) -> None:
+        if self._pf is not None:
+            self._pace_mps = self._pf.pace_mps
         ekf = self._ekf
         if ekf is not None and ekf.t is not None:
             self._offset_carry = (ekf.t, ekf.offset_m, math.sqrt(max(float(ekf.kf.P[-1, -1]), 0.0)))
@@ -807,12 +866,26 @@ class Positioner:
             # off: the cloud's own answer needs ranges from a few anchors first.
             valid = False
             notes.append("settling after a (re)start")
+        elif self._pf is not None and len(self._outcomes) < 2 * self._round and any(self._outcomes):
+            # A young track that a range already contradicts may have started from a fix that
+            # three anchors (one reflected) put metres off: wait for two clean rounds.
+            valid = False
+            notes.append("a range disagrees with the new track")
+        if self._pf is not None and self._pf_disagrees:
+            valid = False
+            notes.append("the particle cloud and the ranges-only track disagree")
         if not err <= p.max_error_m:
             valid = False
             notes.append(f"uncertain position (error {err:.2f} m)")
         if self._map_moved_m > max(p.max_map_correction_m, 2.0 * err):
+            self._map_push_t = t
             valid = False
             notes.append(f"ranges put the tag {self._map_moved_m:.2f} m into a wall or off the map")
+        elif t - self._map_push_t < _MAP_PUSH_HOLD_S:
+            # One range applied cleanly does not undo a track that the map had to hold back:
+            # the fix stays invalid for a moment after the last such push.
+            valid = False
+            notes.append("ranges recently put the tag into a wall or off the map")
         if sum(self._outcomes) > p.gated_fraction_max * max(len(self._outcomes), self._round):
             valid = False
             notes.append("recent ranges disagree with the track")

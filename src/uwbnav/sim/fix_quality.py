@@ -3,9 +3,11 @@
 Pure: takes :class:`uwbnav.sim.trial.TrialResult` objects (their ``track`` = (t, x, y,
 bearing) truth, ``fixes`` = (t, x, y, valid), ``world`` = the true room) and returns figures.
 
-* **coverage**: the share of trip time with a valid fix, from the first fix on: a moment is
-  covered when the latest fix at or before it is valid and at most ``stale_s`` old (what
-  guidance can act on). Counted per trip, summed over trips.
+* **coverage**: the share of trip time with a valid fix: a moment is covered when the latest
+  fix at or before it is valid and at most ``stale_s`` old (what guidance can act on). Counted
+  per trip from ``startup_s`` after the trip's first moment (the filter's first fix needs a few
+  ranges), summed over trips; a trip without a single fix counts as uncovered throughout
+  (``no_fix_trips``), not as missing.
 * **error** of valid fixes against the truth at the fix's time (the walker's track is linearly
   interpolated; it only has points while the walker moves, so a gap means standing still).
 * **in_wall**: valid fixes inside a wall cell of the true room or off its grid; **in_furniture**:
@@ -29,6 +31,9 @@ from uwbnav.sim.collision import WALL_HEIGHT_M
 
 #: A valid fix older than this no longer covers the moment (the daemon's anchor_stale_s).
 STALE_S = 1.5
+#: Coverage is counted from this long after a trip's first moment: a first fix needs a round
+#: of ranges from every anchor in reach (0.5 s at 8 Hz over four) and a few more to settle.
+STARTUP_S = 1.0
 
 
 def truth_xy(track: Sequence[tuple[float, float, float, float]], t: float) -> tuple[float, float]:
@@ -64,51 +69,62 @@ def _cell_kind(world: Any, x: float, y: float) -> str:
 
 
 def _covered_s(
-    fixes: Sequence[tuple[float, float, float, bool]], t_end: float, stale_s: float
+    fixes: Sequence[tuple[float, float, float, bool]], t_start: float, t_end: float, stale_s: float
 ) -> tuple[float, float]:
-    """(covered seconds, span seconds) of one trip, from its first fix to ``t_end``."""
-    if not fixes:
-        return (0.0, 0.0)
+    """(covered seconds, span seconds) of one trip between ``t_start`` and ``t_end``."""
+    span = max(t_end - t_start, 0.0)
     covered = 0.0
+    if not fixes:
+        return (0.0, span)
     for (t, _, _, valid), nxt in zip(fixes, [*fixes[1:], None], strict=True):
         t_next = t_end if nxt is None else nxt[0]
         if valid and t_next > t:
-            covered += min(t_next - t, stale_s)
-    return (covered, max(t_end - fixes[0][0], 0.0))
+            # [t, min(t_next, t + stale)] clipped to the counted span
+            lo, hi = max(t, t_start), min(t_next, t + stale_s, t_end)
+            covered += max(hi - lo, 0.0)
+    return (covered, span)
 
 
-def fix_quality(results: Iterable[Any], *, stale_s: float = STALE_S) -> dict[str, Any]:
+def fix_quality(
+    results: Iterable[Any], *, stale_s: float = STALE_S, startup_s: float = STARTUP_S
+) -> dict[str, Any]:
     """Coverage, error distribution of valid fixes and valid fixes in walls, over trips.
 
-    Returns ``{"trips", "fixes", "valid_fixes", "coverage", "error_mean_m", "error_p50_m",
-    "error_p90_m", "error_max_m", "in_wall", "in_furniture"}`` (errors NaN without a valid fix;
-    ``coverage`` is a share 0..1).
+    Returns ``{"trips", "fixes", "valid_fixes", "coverage", "no_fix_trips", "error_mean_m",
+    "error_p50_m", "error_p90_m", "error_p99_m", "error_max_m", "over_0_6_m", "trips_over_0_6_m",
+    "in_wall", "in_furniture"}`` (errors NaN without a valid fix; ``coverage`` is a share 0..1;
+    ``over_0_6_m``: valid fixes more than 0.6 m off, and in how many trips).
     """
     errors: list[float] = []
     covered = span = 0.0
-    n_trips = n_fixes = n_valid = in_wall = in_furn = 0
+    n_trips = n_fixes = n_valid = in_wall = in_furn = no_fix = over = trips_over = 0
     for res in results:
         n_trips += 1
         fixes = list(res.fixes)
         track = list(res.track)
         n_fixes += len(fixes)
-        if not fixes or not track:
+        if not track:
             continue
-        t_end = max(track[-1][0], fixes[-1][0])
-        c, s = _covered_s(fixes, t_end, stale_s)
+        no_fix += not fixes
+        t_end = max(track[-1][0], fixes[-1][0]) if fixes else track[-1][0]
+        c, s = _covered_s(fixes, track[0][0] + startup_s, t_end, stale_s)
         covered += c
         span += s
         world = getattr(res, "world", None)
+        trip_over = 0
         for t, x, y, valid in fixes:
             if not valid:
                 continue
             n_valid += 1
             tx, ty = truth_xy(track, t)
             errors.append(math.hypot(x - tx, y - ty))
+            trip_over += errors[-1] > 0.6
             if world is not None:
                 kind = _cell_kind(world, x, y)
                 in_wall += kind == "wall"
                 in_furn += kind == "furniture"
+        over += trip_over
+        trips_over += trip_over > 0
     e = np.asarray(errors, dtype=float)
 
     def q(v: float) -> float:
@@ -119,10 +135,14 @@ def fix_quality(results: Iterable[Any], *, stale_s: float = STALE_S) -> dict[str
         "fixes": n_fixes,
         "valid_fixes": n_valid,
         "coverage": round(covered / span, 4) if span > 0 else 0.0,
+        "no_fix_trips": no_fix,
         "error_mean_m": round(float(e.mean()), 4) if e.size else math.nan,
         "error_p50_m": q(50),
         "error_p90_m": q(90),
+        "error_p99_m": q(99),
         "error_max_m": round(float(e.max()), 4) if e.size else math.nan,
+        "over_0_6_m": over,
+        "trips_over_0_6_m": trips_over,
         "in_wall": in_wall,
         "in_furniture": in_furn,
     }
