@@ -92,17 +92,7 @@ def place_labels(
     for (x, y), text, colour in zip(points, texts, colours, strict=True):
         best = None
         for dx, dy in _OFFSETS_PT:
-            ann = ax.annotate(
-                text,
-                (x, y),
-                textcoords="offset points",
-                xytext=(dx, dy),
-                ha="left" if dx > 0 else "right" if dx < 0 else "center",
-                va="bottom" if dy > 0 else "top" if dy < 0 else "center",
-                fontsize=fontsize,
-                color=colour,
-                gid="say-label",
-            )
+            ann = _label(ax, text, (x, y), (dx, dy), fontsize, colour)
             ann.update_positions(renderer)
             box = Text.get_window_extent(ann, renderer)  # the words (a leader line may cross others)
             box = Bbox.from_extents(box.x0 - pt, box.y0 - pt, box.x1 + pt, box.y1 + pt)
@@ -123,18 +113,8 @@ def place_labels(
         _, ann, box, (dx, dy) = best
         if dx * dx + dy * dy > 12 * 12:
             ann.remove()
-            ann = ax.annotate(
-                text,
-                (x, y),
-                textcoords="offset points",
-                xytext=(dx, dy),
-                ha="left" if dx > 0 else "right" if dx < 0 else "center",
-                va="bottom" if dy > 0 else "top" if dy < 0 else "center",
-                fontsize=fontsize,
-                color=colour,
-                gid="say-label",
-                arrowprops={"arrowstyle": "-", "color": colour, "lw": 0.5, "shrinkA": 0, "shrinkB": 2},
-            )
+            leader = {"arrowstyle": "-", "color": colour, "lw": 0.5, "shrinkA": 0, "shrinkB": 2}
+            ann = _label(ax, text, (x, y), (dx, dy), fontsize, colour, arrowprops=leader)
         placed.append(box)
         out.append(ann)
     return out
@@ -313,4 +293,21 @@ def _instruction_list(side: Any, says: Sequence[Any], colours: Sequence[str]) ->
         "instructions (number on the map, time, command)",
         fontsize=7,
         transform=side.transAxes,
+    )
+
+
+def _label(ax, text, xy, offset_pt, fontsize, colour, **kw):
+    """One instruction label ``offset_pt`` points from ``xy``, anchored on the side facing it."""
+    dx, dy = offset_pt
+    return ax.annotate(
+        text,
+        xy,
+        textcoords="offset points",
+        xytext=(dx, dy),
+        ha="left" if dx > 0 else "right" if dx < 0 else "center",
+        va="bottom" if dy > 0 else "top" if dy < 0 else "center",
+        fontsize=fontsize,
+        color=colour,
+        gid="say-label",
+        **kw,
     )
