@@ -13,6 +13,7 @@ import pytest
 
 from uwbnav.frames import wrap360
 from uwbnav.guidance import Catalog, GuidanceParams, Guide, ReplanRequest
+from uwbnav.guidance.rules.ways import far_way
 from uwbnav.guidance.trip_state import TripState
 from uwbnav.records import Fix, Priority, Route, Say
 
@@ -292,9 +293,9 @@ def test_the_far_way_stops_where_the_straight_walk_would_leave_the_room():
 
     route = Route(t=0.0, goal="d", waypoints=((0.0, 0.0), (0.0, 3.0), (3.0, 3.0)), length_m=6.0)
     g, _ = start(route=route, heading=0.0, clearance=clearance)
-    assert abs(((g._far_way((0.0, 0.0)) + 180.0) % 360.0) - 180.0) < 10.0
+    assert abs(((far_way(g.context, (0.0, 0.0)) + 180.0) % 360.0) - 180.0) < 10.0
     g2, _ = start(route=route, heading=0.0, clearance=lambda x, y: 1.0)
-    assert 20.0 < g2._far_way((0.0, 0.0)) < 60.0  # open room: it cuts toward the second leg
+    assert 20.0 < far_way(g2.context, (0.0, 0.0)) < 60.0  # open room: it cuts toward the second leg
 
 
 def test_arrival_counts_the_phrase_still_playing_before_its_earcon():

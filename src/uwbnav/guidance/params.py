@@ -451,6 +451,63 @@ class GuidanceParams:
         "the time a walking user takes to come to a halt, for the look-ahead (0.2–0.5 s measured in people).",
     )
 
+    self_start_mps: float = tunable(
+        0.4,
+        "m/s",
+        0.1,
+        2.0,
+        "a user told how to face who is measured walking faster than this has set off by themselves: their walk is guided instead (slower is the shuffle of a turn on the spot).",
+    )
+    urgent_stop_share: float = tunable(
+        1.5,
+        "",
+        0.0,
+        5.0,
+        "something the route does not explain within this many stop distances is corrected at once, without waiting for the last correction's effect (farther, the correction waits its turn).",
+    )
+    stand_wait_s: float = tunable(
+        3.0,
+        "s",
+        0.0,
+        30.0,
+        "after 'Stop.' the trip waits at most this beyond the person's reaction delay for them to stand, then goes on from where they are (the look-ahead still guards them).",
+    )
+    corner_horizon_m: float = tunable(
+        6.0,
+        "m",
+        1.0,
+        50.0,
+        "corners further along the route than this are not looked at yet: a turn prompt is said a few metres before its corner at walking pace.",
+    )
+    danger_horizon_s: float = tunable(
+        6.0,
+        "s",
+        1.0,
+        30.0,
+        "the look-ahead checks this many seconds of walking at the person's pace: beyond the longest stop distance (2–3 s) with room for the route's own prompts.",
+    )
+    arrival_speed_cap_mps: float = tunable(
+        1.5,
+        "m/s",
+        0.3,
+        3.0,
+        "a walker's speed counts at most this when judging where they will stop for 'arrived': a faster reading is fix noise and would call arrival from too far.",
+    )
+    callout_clear_m: float = tunable(
+        1.0,
+        "m",
+        0.0,
+        10.0,
+        "a goal distance is called out only this much beyond the arrival radius: nearer, arrival itself follows within a couple of steps.",
+    )
+    rotation_floor_extra_deg: float = tunable(
+        8.0,
+        "deg",
+        0.0,
+        45.0,
+        "the smallest turn on the spot a chime can end is the turning rate times the chime and a simple reaction, plus this (the heading's noise and the chime's own onset).",
+    )
+
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)

@@ -22,6 +22,11 @@ from uwbnav.records import Priority, Say
 
 #: the chime that ends a turn: played as this earcon, meaning "walk on this way"
 CHIME_TONE = "confirm"
+#: the earcon that says "you are there": played at once, the words follow
+ARRIVAL_TONE = "arrived"
+#: "Stop." for danger is the alert earcon: three fast high beeps, 0.3 s, where the words would
+#: take 1.1 s (at 1 m/s, 0.8 m of walking saved)
+STOP_TONE = "alert"
 
 # Says whose command is not listed here are INFO.
 PRIORITIES: dict[str, Priority] = {

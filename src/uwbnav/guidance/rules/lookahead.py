@@ -1,0 +1,67 @@
+"""The clear walk ahead, how much of it the route explains, and when it is a danger.
+
+"Stop." means danger: it is said when walking on along the heading runs into something before
+a "Stop." said now would land -- unless the route itself turns away or ends first (a corner's
+turn or arrival comes with prompts of its own, if there is still time to say them).
+"""
+
+from __future__ import annotations
+
+from uwbnav.frames import deviation_deg
+from uwbnav.guidance.deviation import TURN_LEFT
+from uwbnav.guidance.rules.context import GuideContext
+from uwbnav.guidance.rules.corners import next_corner
+from uwbnav.guidance.rules.pacing import arrival_lead_s, pace_mps, setting_off, stop_dist_m
+from uwbnav.guidance.rules.ways import pursuit
+from uwbnav.guidance.trip_state import TripState
+
+
+def run_ahead(c: GuideContext, t: float) -> tuple[float, float]:
+    """(clear run along the heading, how much of it the route explains) in metres.
+
+    The second is where the route itself turns away or ends: a wall beyond the next corner
+    (which gets its own turn prompt) or furniture beyond the goal (arrival stops the user)
+    is expected, not a danger, while the user heads along the route.
+    """
+    m, p, g = c.motion, c.p, c.geom
+    assert m.pos is not None and m.heading is not None
+    horizon = pace_mps(c) * p.danger_horizon_s
+    need = c.probe.need_m(m.pos, p.body_radius_m + p.danger_buffer_m)
+    run = c.probe.run_m(m.pos, m.heading, need, horizon)
+    dev = deviation_deg(pursuit(c, m.pos, c.trip.s), m.heading)
+    if abs(dev) > p.straight_deg + p.hysteresis_deg:
+        return run, 0.0
+    k = next_corner(c)
+    if k is not None:
+        # a wall beyond the corner: its turn comes first -- if there is still time to say it
+        # (else the corner is a danger like any other, and the user is stopped before it)
+        dk = g.distance_to(m.pos, k)
+        v = max(m.speed_mps, pace_mps(c))
+        turn_s = c.voice.length_s("turn_left_clock", command=TURN_LEFT, clock=9) + c.reaction.delay_s
+        if dk >= v * turn_s * p.corner_late_share or c.state == TripState.TURN:
+            return run, dk
+        return run, 0.0
+    if c.trip.k == g.last_index:
+        # furniture beyond the goal: arrival stops the user first -- if it can still be said
+        # in time for that (else it is a danger like any other)
+        v = max(m.speed_mps, pace_mps(c))
+        if run >= v * (arrival_lead_s(c, t) + p.halt_time_s):
+            return run, g.distance_to(m.pos, g.last_index)
+    return run, 0.0
+
+
+def danger_ahead(c: GuideContext, t: float) -> bool:
+    """Walking on along the heading runs into something before a "Stop." said now would land.
+
+    Not when the route explains it (a corner or the goal comes first, with prompts of its
+    own). While a walking turn is under way the heading sweeps, so only what is close
+    counts: the time "Stop." needs with a slow stop (reaction and halting), without the margin.
+    """
+    m = c.motion
+    moving = m.walking or setting_off(c, t) or m.maybe_walking
+    if not c.probe.known or not moving or m.pos is None or m.heading is None:
+        return False
+    run, explained = run_ahead(c, t)
+    if explained > 0 and run >= explained - c.p.expected_slack_m:
+        return False  # the way bends or ends before the obstacle: the route's prompts handle it
+    return run < stop_dist_m(c, margin=c.state != TripState.TURN)

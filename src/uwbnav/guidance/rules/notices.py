@@ -1,0 +1,43 @@
+"""Information ("Going to the door, 6 metres.", goal distances) said only where it cannot hold
+up a direction cue."""
+
+from __future__ import annotations
+
+from uwbnav.guidance.deviation import TURN_LEFT
+from uwbnav.guidance.rules.context import GuideContext, Out
+from uwbnav.guidance.rules.corners import next_corner
+from uwbnav.guidance.rules.lookahead import run_ahead
+from uwbnav.guidance.rules.pacing import speed_now
+from uwbnav.guidance.trip_state import TripState
+
+
+def flush_info(c: GuideContext, t: float, out: list[Out]) -> None:
+    """Say a pending notice only where it cannot hold up a direction cue.
+
+    The speaker plays one phrase at a time: a notice playing when a corner's turn or a
+    correction is due would delay it by its whole length. So a notice waits for a walk with
+    no corner and nothing ahead for its airtime plus a prompt's; one not said within
+    :attr:`GuidanceParams.info_max_wait_s` is dropped (it was news then, not now).
+    """
+    tr = c.trip
+    if tr.pending_info is None:
+        return
+    key, fields, since = tr.pending_info
+    if t - since > c.p.info_max_wait_s:
+        tr.pending_info = None
+        return
+    m = c.motion
+    if c.state != TripState.WALK or not m.walking or t < c.steer.quiet_until:
+        return
+    g = c.geom
+    assert m.pos is not None
+    busy_s = c.voice.length_s(key, **fields) + c.voice.length_s(TURN_LEFT) + c.reaction.delay_s
+    reach = speed_now(c, t) * busy_s + c.p.corner_lead_m
+    k = next_corner(c)
+    if k is not None and g.distance_to(m.pos, k) < reach:
+        return
+    run, explained = run_ahead(c, t)
+    if run < min(explained - c.p.expected_slack_m, reach):
+        return
+    tr.pending_info = None
+    c.voice.say(t, key, out, **fields)

@@ -1,0 +1,93 @@
+"""How long and how far things take for this person: the figures safety and timing rest on.
+
+Each is from what has been measured of this person (their reaction delays and pace, learnt by
+:class:`~uwbnav.guidance.reaction.ReactionEstimator`) and falls back to a cautious prior until
+it is known: a late stop is a collision, an early one only a pause.
+"""
+
+from __future__ import annotations
+
+from uwbnav.guidance.rules.context import GuideContext
+from uwbnav.guidance.voice import ARRIVAL_TONE, STOP_TONE
+
+
+def pace_mps(c: GuideContext) -> float:
+    """The pace to keep safe at: the user's learnt cruising speed, or a brisk walk until learnt."""
+    r = c.reaction
+    return r.speed_mps if r.speed_learnt else max(r.speed_mps, c.p.brisk_mps)
+
+
+def safe_simple_delay_s(c: GuideContext) -> float:
+    """The stop reaction safety counts on: the person's own once measured, a slow one before.
+
+    Until two of their reactions have been seen nothing says this person is not one of the
+    slow ones (people react 0.5–2 s late), and a stop that lands late is a collision.
+    """
+    r = c.reaction
+    if len(r.samples) >= 2:
+        return r.simple_delay_s
+    return max(r.simple_delay_s, r.simple_share_now * c.p.safe_delay_prior_s)
+
+
+def setting_off(c: GuideContext, t: float) -> bool:
+    """Sent off and not yet measured walking, but they may well be moving already."""
+    go = c.steer.go_heard_t
+    return go is not None and not c.motion.walking and t >= go + 0.5 * c.reaction.delay_s
+
+
+def speed_now(c: GuideContext, t: float) -> float:
+    """The speed to time prompts by: measured while walking, their pace while setting off."""
+    m = c.motion
+    if m.walking:
+        return m.speed_mps
+    return pace_mps(c) if setting_off(c, t) else 0.0
+
+
+def stop_dist_m(c: GuideContext, *, margin: bool = True) -> float:
+    """How far the user walks before a "Stop." said now has them standing.
+
+    With ``margin`` the time :attr:`~uwbnav.guidance.params.GuidanceParams.stop_margin_s` on top
+    (the look-ahead of a straight walk); without it the bare stop (a walking turn's sweep).
+    """
+    m, p = c.motion, c.p
+    v = max(m.speed_mps, pace_mps(c))
+    if not margin:
+        return v * (c.voice.length_s("stop", tone=STOP_TONE) + safe_simple_delay_s(c) + p.halt_time_s)
+    return v * (
+        c.voice.length_s("stop", tone=STOP_TONE) + safe_simple_delay_s(c) + p.halt_time_s + p.stop_margin_s
+    )
+
+
+def walk_off_m(c: GuideContext) -> float:
+    """A standing user sent off must have this much clear walk: until a "Stop." could land.
+
+    Relaxed a step after repeated tries without a way: standing for ever is no guidance, and
+    the look-ahead still guards the walk. (Insisting on the look-ahead's full distance here
+    turned a quarter of the lab trips into timeouts in tight spots: 73 % -> 46 %, seed 1.)
+    """
+    p = c.p
+    relax = (1.0, 0.85, 0.7)[min(c.steer.orient_tries // p.relax_every, 2)]
+    v = pace_mps(c)
+    full = v * (
+        c.voice.length_s("stop", tone=STOP_TONE) + safe_simple_delay_s(c) + p.halt_time_s + p.walk_off_s
+    )
+    return max(p.go_min_m, relax * full)
+
+
+def least_rotation_deg(c: GuideContext) -> float:
+    """The smallest turn on the spot a chime can end: the turning rate over a simple reaction."""
+    r = c.reaction
+    return (
+        r.rotate_dps * (c.voice.chime_length_s() + r.simple_share_now * r.delay_s)
+        + c.p.rotation_floor_extra_deg
+    )
+
+
+def arrival_lead_s(c: GuideContext, t: float) -> float:
+    """From ``t`` until a walker told "arrived" now stops walking (halting not included).
+
+    The earcon waits for a phrase still playing (unless it cuts it), and the stop on it is a
+    simple reaction, as slow as this person's may be.
+    """
+    heard_in = c.voice.heard_in_s(t, "arrived", tone=ARRIVAL_TONE, destination=c.trip.dest)
+    return heard_in + max(c.reaction.delay_s, safe_simple_delay_s(c))

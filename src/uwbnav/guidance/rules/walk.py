@@ -1,0 +1,98 @@
+"""WALK: quiet unless a corner comes, the user drifts off the route, or they stopped.
+
+A walking user is corrected only when they would otherwise drift off the route or head well
+away from it, and only once the last correction could have taken effect; a correction heading
+for something the route does not explain is said at once, and a big turn toward something is
+a "Stop." (a walking turn would come too late).
+"""
+
+from __future__ import annotations
+
+from uwbnav.frames import deviation_deg, heading_vector
+from uwbnav.guidance.deviation import GO_STRAIGHT, SLIGHT_LEFT, SLIGHT_RIGHT, classify
+from uwbnav.guidance.rules.context import GuideContext, Out
+from uwbnav.guidance.rules.corners import corner_soon, next_corner
+from uwbnav.guidance.rules.lookahead import run_ahead
+from uwbnav.guidance.rules.pacing import speed_now, stop_dist_m
+from uwbnav.guidance.rules.prompts import correction, halt, turn_prompt
+from uwbnav.guidance.rules.ways import pursuit, safe_bearing
+from uwbnav.guidance.voice import clock_of
+
+
+def step(c: GuideContext, t: float, out: list[Out]) -> None:
+    """Guide a walking user (see the module docstring)."""
+    m, p, g, st = c.motion, c.p, c.geom, c.steer
+    assert m.pos is not None and m.heading is not None
+    if not m.walking:
+        go = st.go_heard_t
+        # told to go, they set off a reaction after hearing it; not by then: not heard
+        if go is None or t >= go + c.reaction.delay_s + p.setoff_grace_s:
+            c.to_orient()
+            st.quiet_until = max(st.quiet_until, t)
+            return
+        # setting off: corners and corrections wait for a measured pace and the heading of the
+        # first steps (a corner's prompt timed at a guessed pace lands wherever the guess was
+        # wrong); the look-ahead stop covers them meanwhile
+        return
+    st.go_heard_t = None
+    if corner(c, t, out):
+        return
+    run, explained = run_ahead(c, t)
+    # heading for something the route does not explain: correct now rather than stop later,
+    # once the last direction prompt has at least been heard
+    urgent = (
+        run < explained - p.expected_slack_m
+        and run < stop_dist_m(c) * p.urgent_stop_share
+        and t >= st.dir_heard_t + c.reaction.delay_s
+    )
+    if t < st.quiet_until and not urgent:
+        return
+    if not urgent and corner_soon(c, t):
+        return  # the corner's own turn is about to be said: a nudge now would be undone by it
+    # where the user will be when a correction said now takes effect
+    horizon = c.voice.length_s(SLIGHT_LEFT) + c.reaction.delay_s + p.effect_s
+    d = m.speed_mps * horizon
+    ux, uy = heading_vector(m.heading)
+    ahead = (m.pos[0] + ux * d, m.pos[1] + uy * d)
+    _, off_ahead = g.locate(ahead, c.trip.s, p.locate_window_m + p.lookahead_m + d)
+    want = safe_bearing(c, m.pos, pursuit(c, m.pos, c.trip.s))
+    dev = deviation_deg(want, m.heading)
+    if not urgent and abs(dev) <= p.straight_deg and abs(off_ahead) <= p.drift_m:
+        return
+    if abs(dev) <= p.hysteresis_deg:
+        return  # drifting, but already heading back
+    cmd = classify(dev, None, p)
+    if cmd == GO_STRAIGHT:
+        cmd = SLIGHT_RIGHT if dev > 0 else SLIGHT_LEFT
+    if urgent and cmd not in (SLIGHT_LEFT, SLIGHT_RIGHT):
+        # heading for something with a big turn to make: a walking turn would come too late
+        halt(c, t, out)
+        return
+    if cmd in (SLIGHT_LEFT, SLIGHT_RIGHT):
+        if c.voice.since(cmd, t) < p.effect_s + c.reaction.delay_s and not urgent:
+            return
+        correction(c, t, out, cmd)
+        return
+    turn_prompt(c, t, out, cmd, want, dev, walking=True)
+
+
+def corner(c: GuideContext, t: float, out: list[Out]) -> bool:
+    """A real corner ahead: its turn, timed to be carried out at the corner."""
+    m, p, g = c.motion, c.p, c.geom
+    assert m.pos is not None and m.heading is not None
+    k = next_corner(c)
+    if k is None:
+        return False
+    target = g.bearing_out(k, p.bend_span_m)
+    dev = deviation_deg(target, m.heading)
+    cmd = classify(dev, None, p)
+    if cmd in (GO_STRAIGHT, SLIGHT_LEFT, SLIGHT_RIGHT):
+        return False  # already heading about the way out: pursuit takes it
+    lead = c.voice.length_s(f"{cmd}_clock", command=cmd, clock=clock_of(dev)) + c.reaction.delay_s
+    dist = g.distance_to(m.pos, k)
+    if dist > speed_now(c, t) * lead + p.corner_lead_m:
+        return False
+    # this corner and the zig-zag waypoints of the same bend are taken by this one turn
+    c.trip.corners_done.update(j for j in range(k, g.last_index) if g.cum_m[j] - g.cum_m[k] <= p.bend_span_m)
+    turn_prompt(c, t, out, cmd, target, dev, walking=True)
+    return True

@@ -1,0 +1,102 @@
+"""The guide's rules one at a time, on a shared context (``uwbnav.guidance.rules``)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from uwbnav.guidance import Catalog, GuidanceParams, Guide
+from uwbnav.guidance.rules import corners, halt, lookahead, pacing
+from uwbnav.guidance.rules.context import GuideContext, Steering, TripProgress
+from uwbnav.guidance.trip_state import TripState
+from uwbnav.guidance.voice import STOP_TONE
+from uwbnav.records import Fix, Route, Say
+
+CAT = Catalog.load()
+Z_ROUTE = Route(t=0.0, goal="d", waypoints=((0.0, 0.0), (0.0, 4.0), (4.0, 4.0), (4.0, 14.0)), length_m=18.0)
+
+
+class FixedTiming:
+    def length_s(self, say: Say) -> float:
+        return 0.3 if say.tone else 1.0
+
+    def heard_at(self, say: Say) -> float:
+        return say.t + self.length_s(say)
+
+
+def guide(params: GuidanceParams | None = None, clearance=None) -> Guide:
+    g = Guide(params or GuidanceParams(), CAT, "en")
+    g.set_speech(FixedTiming())
+    if clearance is not None:
+        g.set_clearance(clearance)
+    g.on_fix(Fix(t=0.0, x_m=0.0, y_m=0.0, z_m=1.7, method="filter", valid=True, error_m=0.05))
+    g.on_heading(0.0, 0.0)
+    g.set_route(Z_ROUTE, "Door", 0.0)
+    return g
+
+
+def test_the_safe_stop_reaction_is_a_slow_one_until_two_of_the_persons_are_measured():
+    c = guide().context
+    slow = c.reaction.simple_share_now * c.p.safe_delay_prior_s
+    assert pacing.safe_simple_delay_s(c) == pytest.approx(max(c.reaction.simple_delay_s, slow))
+    for t0 in (10.0, 20.0):  # two quick turns begun 0.5 s after their prompt was heard
+        c.reaction.prompted(t0, 1, 0.0, turning=False)
+        c.reaction.on_heading(t0 + 0.5 + c.reaction.onset_deg / c.reaction.nominal_turn_dps, 30.0)
+    assert len(c.reaction.samples) == 2
+    assert pacing.safe_simple_delay_s(c) == pytest.approx(c.reaction.simple_delay_s)
+    assert pacing.safe_simple_delay_s(c) < slow
+
+
+def test_the_stop_distance_of_a_straight_walk_keeps_the_margin_a_walking_turns_does_not():
+    c = guide().context
+    v = max(c.motion.speed_mps, pacing.pace_mps(c))
+    gap = pacing.stop_dist_m(c) - pacing.stop_dist_m(c, margin=False)
+    assert gap == pytest.approx(v * c.p.stop_margin_s)
+    bare = v * (c.voice.length_s("stop", tone=STOP_TONE) + pacing.safe_simple_delay_s(c) + c.p.halt_time_s)
+    assert pacing.stop_dist_m(c, margin=False) == pytest.approx(bare)
+
+
+def test_corners_further_than_the_corner_horizon_are_not_looked_at_yet():
+    near = guide().context
+    assert corners.next_corner(near) == 1  # the bend 4 m on
+    far = guide(dataclasses.replace(GuidanceParams(), corner_horizon_m=3.0)).context
+    assert corners.next_corner(far) is None
+
+
+def test_a_wall_beyond_the_next_corner_is_explained_by_the_route_not_a_danger():
+    # a wall 0.5 m beyond the first corner, walking north along the first leg
+    g = guide(clearance=lambda x, y: 5.0 if y < 4.4 else 0.0)
+    c = g.context
+    c.motion.on_fix(0.1, 0.0, 0.0, 0.05)
+    run, explained = lookahead.run_ahead(c, 0.1)
+    assert explained == pytest.approx(4.0, abs=0.05)
+    assert run < 5.0
+    assert not lookahead.danger_ahead(c, 0.1)  # standing, and the route explains it anyway
+
+
+def test_halt_says_stop_again_when_it_was_not_acted_on_and_danger_is_still_ahead():
+    c = guide(clearance=lambda x, y: 5.0 if y < 1.5 else 0.0).context
+    c.state = TripState.HALT
+    c.steer = Steering(halt_heard_t=0.0)
+    # still walking north at 0.8 m/s toward the wall well after even a slow stop would have landed
+    t = 0.0
+    for i in range(40):
+        t = 0.1 * i
+        c.motion.on_heading(t, 0.0)
+        c.motion.on_fix(t, 0.0, -2.0 + 0.08 * i, 0.05)
+    out: list = []
+    halt.step(c, t, out)
+    assert [o.command for o in out] == ["stop"]
+    assert c.state == TripState.HALT and c.steer.halt_heard_t is not None and c.steer.halt_heard_t > t
+
+
+def test_a_new_trip_forgets_progress_and_steering_but_keeps_the_person():
+    g = guide()
+    c: GuideContext = g.context
+    c.reaction.on_simple_reaction(0.3, 0.6)
+    learnt = list(c.reaction.samples)
+    c.steer.orient_tries = 3
+    g.clear()
+    assert c.trip == TripProgress() and c.steer == Steering() and c.state == TripState.IDLE
+    assert list(c.reaction.samples) == learnt
