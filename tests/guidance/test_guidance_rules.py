@@ -100,3 +100,26 @@ def test_a_new_trip_forgets_progress_and_steering_but_keeps_the_person():
     g.clear()
     assert c.trip == TripProgress() and c.steer == Steering() and c.state == TripState.IDLE
     assert list(c.reaction.samples) == learnt
+
+
+def _watch_verdicts(react_s: float) -> list[str]:
+    # "Rotate left." heard at 1.0 s while the person still turns right from the last prompt
+    # (at 60°/s until their reaction to the new one, at 1.8 s, then left)
+    from uwbnav.guidance.turn_watch import TurnWatch
+
+    w = TurnWatch("rotate_left", -1, 270.0, 0.0, 0.0, 1.0, False)
+    verdicts, h, t = [], 0.0, 0.0
+    while t < 3.0:
+        t = round(t + 0.05, 2)
+        rate = 60.0 if t < 1.8 else -60.0
+        h = (h + rate * 0.05) % 360.0
+        v = w.step(t, h, rate, 0.0, lead_s=0.5, margin_deg=5.0, start_s=3.0, react_s=react_s)
+        verdicts.append(v)
+        if v != "wait":
+            break
+    return verdicts
+
+
+def test_a_turn_the_other_way_before_the_person_could_react_is_not_a_mix_up():
+    assert _watch_verdicts(react_s=0.0)[-1] == "wrong_way"  # the old reading: re-prompted at once
+    assert "wrong_way" not in _watch_verdicts(react_s=1.0)

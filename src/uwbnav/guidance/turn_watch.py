@@ -9,7 +9,8 @@ reaction delay, would reach the target (less a small margin: stopping takes a mo
 * ``wait``: nothing to do yet;
 * ``chime``: end the turn now;
 * ``unheard``: the turn was not begun within ``start_s`` of being heard (not taken in);
-* ``wrong_way``: the user is turning the other way (a left/right mix-up);
+* ``wrong_way``: the user is turning the other way (a left/right mix-up), judged only once they
+  could have reacted to the prompt (before that, a turn is what they were doing already);
 * ``settled``: the user began, then stopped turning short of or past the target without a chime
   being due (their own amount ran out, or an overshoot): look again from where they face.
 """
@@ -80,11 +81,13 @@ class TurnWatch:
         margin_deg: float,
         start_s: float,
         rate_floor_dps: float = 0.0,
+        react_s: float = 0.0,
     ) -> str:
         """The verdict for this heading sample (see the module docstring).
 
         ``lead_s``: how long from now until the user acts on a chime said now; ``rate_floor_dps``:
-        the user's known turning rate (the measured one lags the start of a turn).
+        the user's known turning rate (the measured one lags the start of a turn); ``react_s``: the
+        user's reaction delay (no turn before the prompt was heard plus this is a reply to it).
         """
         turned = self.turned_deg(heading_deg)
         toward = self.sign * rate_dps
@@ -93,7 +96,7 @@ class TurnWatch:
             if turned >= ONSET_DEG:
                 # the heading moved ONSET_DEG: at a person's turning rate that began ~0.1 s ago
                 self.started_t = t - ONSET_DEG / max(30.0, rate_floor_dps, toward)
-            elif turned <= -WRONG_WAY_DEG and toward < 0:
+            elif turned <= -WRONG_WAY_DEG and toward < 0 and t >= self.t_heard + react_s:
                 return "wrong_way"
             elif t > self.t_heard + start_s:
                 return "unheard"

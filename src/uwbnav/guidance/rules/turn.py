@@ -37,6 +37,7 @@ def step(c: GuideContext, t: float, out: list[Out]) -> None:
         margin_deg=p.chime_margin_deg,
         start_s=p.turn_start_s,
         rate_floor_dps=floor,
+        react_s=c.reaction.delay_s,
     )
     if verdict == "wait":
         if not w.walking and m.walking and w.command in _WALK_ON_TURNS:
