@@ -76,3 +76,35 @@ def test_frames():
     assert wrap180(180.0) == 180.0 and wrap180(-180.0) == 180.0 and wrap180(190.0) == -170.0
     assert deviation_deg(10.0, 350.0) == 20.0
     assert deviation_deg(350.0, 10.0) == -20.0
+
+
+def test_heading_linear_acceleration_round_trips_and_is_optional():
+    h = Heading(2.0, 10.5, (3, 3, 3, 3), lin_acc_mps2=(0.12, -0.5, 1.93))
+    d = h.to_dict()
+    assert d["lin_acc_mps2"] == [0.12, -0.5, 1.93]
+    assert record_from_dict(json.loads(json.dumps(d))) == h
+    # an older log's heading line (no key) reads as before: no acceleration, nothing else changed
+    old = {"t": 2.0, "type": "heading", "yaw_deg": 10.5, "calib": [3, 3, 3, 3]}
+    assert record_from_dict(old) == Heading(2.0, 10.5, (3, 3, 3, 3))
+    assert "lin_acc_mps2" not in Heading(2.0, 10.5).to_dict()
+    assert record_from_dict({**old, "lin_acc_mps2": None}) == Heading(2.0, 10.5, (3, 3, 3, 3))
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [[1.0, 2.0], [1.0, "x", 0.0], [True, 0.0, 0.0], "0,0,0", {"x": 1}, [0.0, 0.0, 1e6], [0.0, 0.0, 10**400]],
+)
+def test_malformed_linear_acceleration_skips_the_line_with_a_note(tmp_path, bad):
+    p = tmp_path / "s.jsonl"
+    lines = [
+        {"t": 0.0, "type": "heading", "yaw_deg": 1.0, "lin_acc_mps2": [0.0, 0.0, 0.1]},
+        {"t": 0.05, "type": "heading", "yaw_deg": 2.0, "lin_acc_mps2": bad},
+        {"t": 0.1, "type": "heading", "yaw_deg": 3.0},
+    ]
+    p.write_text("".join(json.dumps(x) + "\n" for x in lines))
+    warnings: list[str] = []
+    recs, rep = read_log(p, warn=warnings.append)
+    assert [r.yaw_deg for r in recs] == [1.0, 3.0]
+    assert recs[0].lin_acc_mps2 == (0.0, 0.0, 0.1) and recs[1].lin_acc_mps2 is None
+    assert len(warnings) == 1 and ":2:" in warnings[0] and "lin_acc_mps2" in warnings[0]
+    assert "line skipped" in warnings[0]

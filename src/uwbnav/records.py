@@ -68,11 +68,16 @@ class Heading:
     t: float
     yaw_deg: float
     calib: tuple[int, int, int, int] | None = None  # BNO055 (sys, gyro, accel, mag), 0..3 each
+    #: gravity-removed linear acceleration in the sensor's (remapped) axes, m/s² (BNO055
+    #: LIA_Data); None when the source has none (older logs, recordings, other IMUs)
+    lin_acc_mps2: tuple[float, float, float] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"t": self.t, "type": "heading", "yaw_deg": self.yaw_deg}
         if self.calib is not None:
             d["calib"] = list(self.calib)
+        if self.lin_acc_mps2 is not None:
+            d["lin_acc_mps2"] = list(self.lin_acc_mps2)
         return d
 
 
@@ -231,6 +236,31 @@ def _calib(v: Any) -> tuple[int, int, int, int] | None:
     raise LogFormatError(f"key 'calib' must be [sys, gyro, accel, mag], got {_short(v)}")
 
 
+#: Largest linear-acceleration component a heading line may carry (m/s²): the BNO055's int16
+#: register at 100 LSB per m/s² cannot hold more than 327.68, so anything beyond is damage.
+LIN_ACC_MAX_MPS2 = 400.0
+
+
+def _lin_acc(v: Any) -> tuple[float, float, float] | None:
+    if v is None:
+        return None
+    if (
+        isinstance(v, list | tuple)
+        and len(v) == 3
+        and all(isinstance(x, int | float) and not isinstance(x, bool) for x in v)
+    ):
+        try:
+            xyz = (float(v[0]), float(v[1]), float(v[2]))
+        except OverflowError:
+            xyz = (math.inf, 0.0, 0.0)
+        if all(math.isfinite(c) and abs(c) <= LIN_ACC_MAX_MPS2 for c in xyz):
+            return xyz
+    raise LogFormatError(
+        f"key 'lin_acc_mps2' must be [x, y, z], finite numbers within ±{LIN_ACC_MAX_MPS2:g} m/s², "
+        f"got {_short(v)}"
+    )
+
+
 def record_from_dict(d: dict[str, Any]) -> Record | None:
     """Build a record from one parsed log line; ``None`` for a type this version does not use.
 
@@ -270,7 +300,9 @@ def _record_from_dict(d: dict[str, Any]) -> Record | None:
     if kind == "heading":
         yaw = _num(d, "yaw_deg")
         assert yaw is not None
-        return Heading(t=t, yaw_deg=yaw, calib=_calib(d.get("calib")))
+        return Heading(
+            t=t, yaw_deg=yaw, calib=_calib(d.get("calib")), lin_acc_mps2=_lin_acc(d.get("lin_acc_mps2"))
+        )
     if kind == "button":
         button = d.get("button")
         action = d.get("action", "press")

@@ -349,3 +349,41 @@ def test_fake_chip_models_config_only_writes_and_axis_map_rejection():
     with pytest.raises(OSError) as exc:
         bus.read_byte_data(0x30, reg.CHIP_ID)
     assert exc.value.errno == errno.EREMOTEIO
+
+
+async def test_linear_acceleration_rides_with_the_heading_in_one_read(tmp_path):
+    bus, chip = FakeSMBus.with_bno055(yaw_deg=45.0)
+    chip.lin_acc_mps2 = (0.25, -1.5, 2.37)
+    src = make_source(bus, tmp_path)
+    first = await take(src, 1)
+    chip.lin_acc_mps2 = (-0.01, 0.0, -9.99)
+    second = await take(src, 1)
+    await src.close()
+    assert first[0].lin_acc_mps2 == pytest.approx((0.25, -1.5, 2.37), abs=0.005)
+    assert second[0].lin_acc_mps2 == pytest.approx((-0.01, 0.0, -9.99), abs=0.005)
+    # one 20-byte transaction from EUL_HEADING carries heading, quaternion and LIA_Data
+    data_reads = [e for e in bus.log if e[0] == "r" and e[2] == reg.EUL_HEADING]
+    assert data_reads and all(e[3] == reg.SAMPLE_BLOCK_LEN == 20 for e in data_reads)
+    assert not any(e[0] == "r" and e[2] == reg.LIA_X for e in bus.log)
+
+
+def test_lin_acc_registers_are_little_endian_at_100_lsb_per_mps2():
+    bus, chip = FakeSMBus.with_bno055()
+    chip.regs[reg.OPR_MODE] = reg.MODES["ndof"]
+    chip.lin_acc_mps2 = (1.0, -2.56, 0.0)
+    raw = bus.read_i2c_block_data(0x28, reg.LIA_X, 6)
+    assert raw == [100, 0, 0x00, 0xFF, 0, 0]  # 100 = 0x0064; -256 = 0xFF00, LSB first
+    assert reg.decode_lin_acc(raw) == (1.0, -2.56, 0.0)
+    chip.regs[reg.OPR_MODE] = reg.MODES["config"]
+    assert bus.read_i2c_block_data(0x28, reg.LIA_X, 6) == [0] * 6  # no data in CONFIG mode
+
+
+async def test_impossible_linear_acceleration_drops_only_the_acceleration(tmp_path):
+    bus, chip = FakeSMBus.with_bno055(yaw_deg=90.0)
+    chip.lin_acc_mps2 = (0.0, 0.0, -300.0)  # what a flipped sign bit of a small value reads
+    src = make_source(bus, tmp_path)
+    recs = await take(src, 2)
+    await src.close()
+    assert [r.yaw_deg for r in recs] == [pytest.approx(90.0, abs=0.1)] * 2
+    assert all(r.lin_acc_mps2 is None for r in recs)
+    assert src.health.counters["lin_acc_glitches"] == 2

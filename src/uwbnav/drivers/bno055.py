@@ -7,10 +7,11 @@ What it does, in order (docs/devices.md):
    restarted, the chip was not): keep its live calibration. Otherwise **cold start**: CONFIG,
    reset, wait for boot, normal power, page 0, units, axis remap, restore the 22 saved offset
    bytes, then the fusion mode — every write read back.
-3. Sample the 14-byte Euler+quaternion block at ``rate_hz`` and CALIB_STAT/SYS_STATUS/OPR_MODE
-   at 2 Hz. A sample is dropped as a glitch (the Pi's clock-stretching corruption) when an angle is
-   out of range, the quaternion is not unit length, or the heading jumps more than 90° and the
-   next sample does not confirm it.
+3. Sample the 20-byte Euler + quaternion + linear-acceleration block at ``rate_hz`` and
+   CALIB_STAT/SYS_STATUS/OPR_MODE at 2 Hz. A sample is dropped as a glitch (the Pi's
+   clock-stretching corruption) when an angle is out of range, the quaternion is not unit
+   length, or the heading jumps more than 90° and the next sample does not confirm it; an
+   impossible acceleration only drops the acceleration.
 4. Once fully calibrated for the mode, read the offsets (in CONFIG mode, ~50 ms without data)
    and save them to ``state_dir/bno055-calibration.json``, once per start.
 5. On I2C errors (errno 121/5/110): retry the transaction; after 3 failed samples in a row
@@ -20,8 +21,10 @@ What it does, in order (docs/devices.md):
    link; :class:`~uwbnav.errors.DeviceError` is raised only when retrying is pointless (no I2C
    bus, permission denied, another chip at the address).
 
-The yielded :class:`~uwbnav.records.Heading` carries the raw sensor heading (0..360°, clockwise);
-the daemon adds the config's ``heading_offset_deg`` to get a map bearing.
+The yielded :class:`~uwbnav.records.Heading` carries the raw sensor heading (0..360°, clockwise)
+and the gravity-removed linear acceleration (LIA_Data, m/s², the remapped sensor axes; the
+positioner's stand/walk detector reads it); the daemon adds the config's ``heading_offset_deg``
+to get a map bearing.
 """
 
 from __future__ import annotations
@@ -61,6 +64,9 @@ LOST_AFTER_FAILURES = 20
 STATUS_PERIOD_S = 0.5
 #: a head turns at most ~600°/s; an unconfirmed jump larger than this in one sample is a bit flip
 MAX_UNCONFIRMED_JUMP_DEG = 90.0
+#: no linear acceleration a head can feel is larger (m/s²): the default accelerometer range is
+#: 4 g, so gravity-removed values stay within ~5 g; a bigger one is a corrupted byte
+LIN_ACC_PLAUSIBLE_MPS2 = 50.0
 BOOT_WAIT_S = 0.7  # datasheet: 400-650 ms after reset
 MODE_SWITCH_S = 0.03  # datasheet: 7 ms from CONFIG, 19 ms to CONFIG; libraries use 20-30 ms
 BOOT_POLL_S = 0.05
@@ -240,7 +246,28 @@ class Bno055:
 
     def fusion(self) -> tuple[float, float, float, tuple[float, float, float, float]]:
         """(heading, roll, pitch, quaternion), validated; raises :class:`_Glitch` for impossible values."""
-        heading, roll, pitch, q = reg.decode_fusion_block(self.read(reg.EUL_HEADING, reg.FUSION_BLOCK_LEN))
+        return self._checked(*reg.decode_fusion_block(self.read(reg.EUL_HEADING, reg.FUSION_BLOCK_LEN)))
+
+    def sample(
+        self,
+    ) -> tuple[float, float, float, tuple[float, float, float, float], tuple[float, float, float] | None]:
+        """:meth:`fusion` plus the linear acceleration (m/s²), in one 20-byte read from 0x1A.
+
+        The acceleration is ``None`` when a component is beyond what the chip can report
+        (:data:`LIN_ACC_PLAUSIBLE_MPS2`: a flipped sign bit reads ±300 m/s²); the heading is
+        still good then, its own checks decide that.
+        """
+        block = self.read(reg.EUL_HEADING, reg.SAMPLE_BLOCK_LEN)
+        fused = self._checked(*reg.decode_fusion_block(block[: reg.FUSION_BLOCK_LEN]))
+        acc: tuple[float, float, float] | None = reg.decode_lin_acc(block[reg.LIA_X - reg.EUL_HEADING :])
+        if acc is not None and max(abs(c) for c in acc) > LIN_ACC_PLAUSIBLE_MPS2:
+            acc = None
+        return (*fused, acc)
+
+    @staticmethod
+    def _checked(
+        heading: float, roll: float, pitch: float, q: tuple[float, float, float, float]
+    ) -> tuple[float, float, float, tuple[float, float, float, float]]:
         norm = math.sqrt(sum(c * c for c in q))
         if not 0.0 <= heading <= 360.0 or not -180.0 <= roll <= 180.0 or not -90.0 <= pitch <= 90.0:
             raise _Glitch(f"angle out of range (heading {heading:.1f}, roll {roll:.1f}, pitch {pitch:.1f})")
@@ -465,8 +492,11 @@ class Bno055Source(RecordSource):
         self._smbus = None
         self._chip = None
 
-    def _sample(self, now: float) -> tuple[float, tuple[int, int, int, int] | None]:
-        """One heading (and, when due, the status). Blocking. Raises OSError / _Glitch."""
+    def _sample(
+        self, now: float
+    ) -> tuple[float, tuple[int, int, int, int] | None, tuple[float, float, float] | None]:
+        """One heading with its linear acceleration (and, when due, the status). Blocking.
+        Raises OSError / _Glitch."""
         chip = self._chip
         assert chip is not None
         if now >= self._next_status_t:
@@ -485,8 +515,10 @@ class Bno055Source(RecordSource):
                 and reg.is_fully_calibrated(self.mode_name, self.calib)
             ):
                 self._save(chip)
-        heading, _roll, _pitch, _q = chip.fusion()
-        return heading, self.calib
+        heading, _roll, _pitch, _q, acc = chip.sample()
+        if acc is None:
+            self.health.count("lin_acc_glitches")
+        return heading, self.calib, acc
 
     def _save(self, chip: Bno055) -> None:
         assert self.calibration_path is not None and self.calib is not None
@@ -578,7 +610,7 @@ class Bno055Source(RecordSource):
                 self.health.detail = f"{self.mode_name} mode, {how} start"
             t0 = self.clock()
             try:
-                heading, calib = await self._run(self._sample, t0)
+                heading, calib, acc = await self._run(self._sample, t0)
             except _Glitch as exc:
                 self.health.count("glitches")
                 self._fail(f"implausible sample: {exc}")
@@ -604,7 +636,7 @@ class Bno055Source(RecordSource):
                             self.health.count("recoveries")
                             self.health.detail = f"{self.mode_name} mode, recovered"
                         self._set_state("ok", self.health.detail)
-                    yield Heading(t=self.clock(), yaw_deg=heading, calib=calib)
+                    yield Heading(t=self.clock(), yaw_deg=heading, calib=calib, lin_acc_mps2=acc)
                 else:
                     self.health.count("glitches")
                     self._fail("heading jump not confirmed by the next sample")

@@ -28,6 +28,7 @@ BL_REV = 0x06
 PAGE_ID = 0x07
 EUL_HEADING = 0x1A  # heading, roll, pitch: int16 LE each
 QUA_W = 0x20  # w, x, y, z: int16 LE each
+LIA_X = 0x28  # linear acceleration (gravity removed) x, y, z: int16 LE each
 GRV_X = 0x2E
 TEMP = 0x34
 CALIB_STAT = 0x35
@@ -46,6 +47,10 @@ OFFSETS_LEN = 22
 
 #: heading+roll+pitch (6 bytes) and the quaternion (8 bytes) are adjacent: one 14-byte block read
 FUSION_BLOCK_LEN = QUA_W + 8 - EUL_HEADING
+#: the linear acceleration follows the quaternion: Euler + quaternion + LIA_Data is one 20-byte
+#: read, so the acceleration costs no extra transaction (6 bytes, ~5 ms at a 10 kHz bus)
+LIA_LEN = 6
+SAMPLE_BLOCK_LEN = LIA_X + LIA_LEN - EUL_HEADING
 #: CALIB_STAT .. OPR_MODE in one 9-byte read: calibration, self-test, system status/error, mode
 STATUS_BLOCK_LEN = OPR_MODE + 1 - CALIB_STAT
 
@@ -91,6 +96,8 @@ AXIS_REMAP_PRESETS: dict[str, tuple[int, int]] = {
 
 EULER_LSB_PER_DEG = 16.0
 QUAT_LSB = float(1 << 14)
+#: accelerometer, gravity and linear acceleration in m/s² (UNIT_SEL bit 0 = 0): 1 m/s² = 100 LSB
+ACC_LSB_PER_MPS2 = 100.0
 
 #: which sensors must read 3 before the calibration is worth saving, per mode (docs/devices.md)
 _NEEDS_CALIBRATED = {
@@ -196,6 +203,17 @@ def encode_fusion_block(heading_deg: float, roll_deg: float, pitch_deg: float) -
         lsb(pitch_deg, EULER_LSB_PER_DEG),
         *(lsb(c, QUAT_LSB) for c in q),
     )
+
+
+def decode_lin_acc(data: bytes | list[int]) -> tuple[float, float, float]:
+    """6 bytes from 0x28 (LIA_Data x, y, z, int16 LE) → linear acceleration in m/s²."""
+    x, y, z = struct.unpack("<3h", bytes(data))
+    return x / ACC_LSB_PER_MPS2, y / ACC_LSB_PER_MPS2, z / ACC_LSB_PER_MPS2
+
+
+def encode_lin_acc(xyz: tuple[float, float, float]) -> bytes:
+    """Inverse of :func:`decode_lin_acc` (clipped to the int16 register range)."""
+    return struct.pack("<3h", *(max(-32768, min(32767, round(v * ACC_LSB_PER_MPS2))) for v in xyz))
 
 
 def self_test_bits(st_result: int) -> dict[str, bool]:

@@ -11,7 +11,8 @@ missing ACK. :class:`FakeBno055` models what the driver relies on:
   other modes are silently ignored, as on the chip); an axis map with two axes on one source is
   rejected and the old value kept; read-only registers ignore writes.
 * Fusion data (Euler heading/roll/pitch and a consistent quaternion) from the settable
-  :attr:`yaw_deg`, :attr:`roll_deg`, :attr:`pitch_deg`; all zeros in CONFIG mode.
+  :attr:`yaw_deg`, :attr:`roll_deg`, :attr:`pitch_deg`, and the linear acceleration (LIA_Data,
+  0x28..0x2D) from the settable :attr:`lin_acc_mps2`; all zeros in CONFIG mode.
 * CALIB_STAT from the settable :attr:`calib` (reads 0 in CONFIG mode); ST_RESULT 0x0F;
   SYS_STATUS 5 (fusion running) in a fusion mode, 0 (idle) in CONFIG.
 * SYS_TRIGGER RST_SYS resets every register (offsets and calibration are lost) and NACKs the
@@ -54,6 +55,8 @@ class FakeBno055:
         self.yaw_deg = yaw_deg
         self.roll_deg = 0.0
         self.pitch_deg = 0.0
+        #: gravity-removed acceleration the chip reports (m/s², sensor axes)
+        self.lin_acc_mps2: tuple[float, float, float] = (0.0, 0.0, 0.0)
         self.calib = calib
         #: the 22 offset bytes the chip reports once calibrated by motion (tests may set them):
         #: accel (-12, 25, -8), mag (-150, 320, 45), gyro (-1, 2, 0), radii 1000 / 720
@@ -148,6 +151,8 @@ class FakeBno055:
                 return 0
             block = reg.encode_fusion_block(self.yaw_deg, self.roll_deg, self.pitch_deg)
             return block[r - reg.EUL_HEADING]
+        if reg.LIA_X <= r < reg.LIA_X + reg.LIA_LEN:
+            return reg.encode_lin_acc(self.lin_acc_mps2)[r - reg.LIA_X] if fusion else 0
         if r == reg.CALIB_STAT:
             return reg.encode_calib(self.calib) if self.mode != reg.MODES["config"] else 0
         if r == reg.SYS_STATUS:
