@@ -139,6 +139,8 @@ class Walker:
         self.queue: deque[Heard] = deque()
         self.acted: list[Heard] = []
         self.walked_m = 0.0
+        #: the feet's speed over the floor in the latest step (m/s; 0 standing or turning on the spot)
+        self.speed_now_mps = 0.0
         self._last_act_t = -math.inf
         # Traits beyond the default person draw from the stream only when switched on, so the
         # default person's trips stay what they were.
@@ -277,6 +279,7 @@ class Walker:
                 self.turn_sign = 0
         elif self.mode == "waiting" and t >= self.wait_until:
             self.mode = "walking"
+        self.speed_now_mps = 0.0
         if self.moving:
             # Ornstein-Uhlenbeck wobble: exact discretisation, stationary rms = wobble_deg.
             a = math.exp(-dt / p.wobble_tau_s)
@@ -288,6 +291,7 @@ class Walker:
             v = self.speed_mps * (p.turn_walk_factor if self.mode == "turning" else 1.0)
             if self.mode == "stopping" and self.stop_s > 0:
                 v *= max(0.0, self._stop_left_s / self.stop_s)  # slowing down to a halt
+            self.speed_now_mps = v
             ux, uy = heading_vector(self.bearing_deg)
             self.x_m += ux * v * dt
             self.y_m += uy * v * dt

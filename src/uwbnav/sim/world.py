@@ -24,7 +24,7 @@ from uwbnav.drivers.speech.channel import Played, SpeechChannel
 from uwbnav.planning.params import PlanningParams
 from uwbnav.records import Heading, Range, Record, Say
 from uwbnav.sim.collision import Occupancy, body_collides
-from uwbnav.sim.imu import Imu, ImuParams
+from uwbnav.sim.imu import Imu, ImuParams, Motion
 from uwbnav.sim.radio import Radio, RadioParams
 from uwbnav.sim.walker import Walker, WalkerParams
 
@@ -166,7 +166,9 @@ class SimWorld:
                 if r is not None:
                     recs.append(r)
             else:
-                h: Heading = self.imu.measure(self.walker.bearing_deg)
+                w = self.walker
+                motion = Motion(w.speed_now_mps, on_spot=w.mode == "rotating")
+                h: Heading = self.imu.measure(w.bearing_deg, motion)
                 recs.append(h)
         return recs
 
