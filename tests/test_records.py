@@ -107,4 +107,4 @@ def test_malformed_linear_acceleration_skips_the_line_with_a_note(tmp_path, bad)
     assert [r.yaw_deg for r in recs] == [1.0, 3.0]
     assert recs[0].lin_acc_mps2 == (0.0, 0.0, 0.1) and recs[1].lin_acc_mps2 is None
     assert len(warnings) == 1 and ":2:" in warnings[0] and "lin_acc_mps2" in warnings[0]
-    assert "line skipped" in warnings[0]
+    assert "line skipped" in warnings[0] and rep.skipped == warnings

@@ -241,10 +241,14 @@ class Navigator:
         out: list[Record] = []
         self.last_heading = h
         self.bearing_deg = wrap360(h.yaw_deg + self.heading_offset_deg)
-        # The particle filter walks its particles along the heading (docs/positioning.md).
+        # The particle filter walks its particles along the heading, and its stand/walk
+        # detector reads the linear acceleration (docs/positioning.md).
         set_heading = getattr(self.positioner, "set_heading", None)
         if set_heading is not None:
-            set_heading(h.t, self.bearing_deg)
+            if h.lin_acc_mps2 is None:
+                set_heading(h.t, self.bearing_deg)
+            else:
+                set_heading(h.t, self.bearing_deg, h.lin_acc_mps2)
         if self._imu_lost:
             self._imu_lost = False
             out.append(Status(h.t, "imu", "ok", "heading again"))

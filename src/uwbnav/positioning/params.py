@@ -190,6 +190,25 @@ class PositioningParams:
         "particle filter over the map's free space (filter method, with a map): particles per cloud; 0 = "
         "off (the EKF's mean is only projected out of walls). 300 keep a range update near 0.3 ms here.",
     )
+    stand_walk_weight: float = tunable(
+        1.0,
+        "",
+        0.0,
+        1.0,
+        "particle filter: how much the IMU's stand/walk detector (positioning/gait.py) adds to the "
+        "particles' stop and set-off rates (0 = nothing: the fixed rates, as without an IMU; "
+        "docs/positioning.md 'Standing or walking'); without linear acceleration (old logs, "
+        "recordings) it has no effect.",
+    )
+    stand_walk_rate_hz: float = tunable(
+        0.5,
+        "1/s",
+        0.0,
+        10.0,
+        "particle filter: the detector's push: a sure 'walking' adds up to this to the set-off rate, a sure "
+        "'standing' to the stop rate (on top of 0.2/s and 0.3/s). 1/s cut fixes over 0.6 m more on 40 "
+        "clinic trips (62 -> 37) but raised p90 0.185 -> 0.207 m; 0.5/s: 44, 0.196 m.",
+    )
     wall_noise_m: float = tunable(
         0.1,
         "m",

@@ -54,6 +54,9 @@ HEADING_BACK_MPS = 0.2
 STAND_RATE_HZ = 0.3
 WALK_RATE_HZ = 0.2
 START_PACE_MPS = (0.3, 1.2)
+#: With the stand/walk detector: its belief is clipped to [this, 1 − this] before it adds to
+#: the rates, so no reading, however sure, pushes only one way.
+GAIT_FLOOR = 0.05
 #: The wearer's own pace, learnt while the cloud clearly walks: this share of particles that
 #: set off take it (± the spread), and how fast it follows (weight per walking step).
 PACE_SHARE = 0.7
@@ -146,7 +149,12 @@ class MapParticleFilter:
         return w / w.sum()
 
     # ---- steps -------------------------------------------------------------------------------
-    def predict_to(self, t: float, heading_deg: float | None = None) -> None:
+    def predict_to(
+        self,
+        t: float,
+        heading_deg: float | None = None,
+        gait: tuple[float, float, float] | None = None,
+    ) -> None:
         """Move every particle to ``t``; particles ending in walls or off the map get no weight.
 
         With ``heading_deg`` (the wearer's compass bearing, from the IMU) each particle walks
@@ -154,6 +162,10 @@ class MapParticleFilter:
         along it changes with ``accel_sigma_mps2``, its sideways speed is small and fades
         (:data:`HEADING_LATERAL_MPS`, :data:`HEADING_LATERAL_TAU_S`). Without, constant velocity
         with white acceleration in any direction.
+
+        ``gait`` = (belief that the wearer walks 0..1, weight 0..1, rate per s) from the
+        stand/walk detector conditions the standing/walking state (:meth:`_gait_rates`); None
+        (no detector reading) keeps the fixed rates.
         """
         assert self.t is not None
         dt = t - self.t
@@ -171,14 +183,37 @@ class MapParticleFilter:
             if fast.any():
                 x[fast, 2:] *= (_MAX_SPEED_MPS / speed[fast])[:, None]
         else:
-            self._walk_along(dt, heading_deg)
+            self._walk_along(dt, heading_deg, gait)
         ok = self.fs.allowed_many(x[:, 0], x[:, 1])
         if not ok.all():
             self.logw[~ok] = -np.inf
             self._w = None
         self.t = t
 
-    def _walk_along(self, dt: float, heading_deg: float) -> None:
+    @staticmethod
+    def _gait_rates(gait: tuple[float, float, float] | None) -> tuple[float, float]:
+        """(set-off rate, stop rate) per particle and second.
+
+        Without a detector reading: :data:`WALK_RATE_HZ`, :data:`STAND_RATE_HZ`. With belief
+        ``p`` that the wearer walks (clipped to [:data:`GAIT_FLOOR`, 1 − it]), weight ``w`` and
+        rate ``r``, the detector *adds* to them: ``WALK_RATE_HZ + w·r·p`` and
+        ``STAND_RATE_HZ + w·r·(1 − p)``. A soft prior, not a switch: the fixed rates stay, so
+        the cloud keeps particles of both kinds whatever the detector says and the ranges still
+        choose between them; a detector that is wrong for a second (it lags a stop by ~0.4 s, it
+        reads stepping round on the spot as walking) shifts the mix, it cannot empty a state.
+        Replacing the fixed rates instead (the cloud's walking share set to ``p``) was measured
+        and dropped: with a perfect detector it is as good, with this one it is much worse
+        (docs/positioning.md, "Standing or walking").
+        """
+        if gait is None:
+            return WALK_RATE_HZ, STAND_RATE_HZ
+        p, w, r = gait
+        p = min(max(p, GAIT_FLOOR), 1.0 - GAIT_FLOOR)
+        return WALK_RATE_HZ + w * r * p, STAND_RATE_HZ + w * r * (1.0 - p)
+
+    def _walk_along(
+        self, dt: float, heading_deg: float, gait: tuple[float, float, float] | None = None
+    ) -> None:
         """The heading-aided step of :meth:`predict_to` (vectorised: one array op per line)."""
         x = self.x
         rng = self.rng
@@ -206,8 +241,9 @@ class MapParticleFilter:
             # Standing still is a state of its own (a person waits, listens, turns on the
             # spot): a standing particle does not move at all, so standing averages ranges for
             # as long as it lasts. Particles set off and stop at random.
-            p_start = 1.0 - math.exp(-WALK_RATE_HZ * dt)
-            p_stop = 1.0 - math.exp(-STAND_RATE_HZ * dt)
+            walk_hz, stand_hz = self._gait_rates(gait)
+            p_start = 1.0 - math.exp(-walk_hz * dt)
+            p_stop = 1.0 - math.exp(-stand_hz * dt)
             still = np.where(self.still, u >= p_start, u < p_stop)
             start = self.still & ~still
             if start.any():

@@ -33,6 +33,7 @@ from uwbnav.positioning.anchors import Anchor, anchor_array
 from uwbnav.positioning.calibration import Calibration
 from uwbnav.positioning.ekf import RangeEKF
 from uwbnav.positioning.eq7 import needs_planar, solve_eq7
+from uwbnav.positioning.gait import StandWalkDetector
 from uwbnav.positioning.mapfit import FreeSpace
 from uwbnav.positioning.params import PositioningParams
 from uwbnav.positioning.particles import MapParticleFilter
@@ -139,6 +140,8 @@ class Positioner:
         self._xyz = {a.id: np.array(a.xyz) for a in self.anchors}
         self.planar = needs_planar(self.anchors) or tag_height_m is not None
         self.free_space = free_space
+        #: standing or walking, from the IMU's linear acceleration (set_heading feeds it)
+        self.gait = StandWalkDetector()
         self.stats: dict[str, int] = {}
         self.last_ranges: dict[str, Range] = {}
         self.last_fix: Fix | None = None
@@ -210,18 +213,36 @@ class Positioner:
             self._count("solver_failed")
             return None
 
-    def set_heading(self, t: float, bearing_deg: float) -> None:
-        """The wearer's heading (map compass bearing, degrees) from the IMU at time ``t``.
+    def set_heading(
+        self, t: float, bearing_deg: float, lin_acc_mps2: tuple[float, float, float] | None = None
+    ) -> None:
+        """The wearer's heading (map compass bearing, degrees) from the IMU at time ``t``, and
+        the IMU's linear acceleration (m/s², sensor axes) when it has one.
 
-        The particle filter takes it as the direction the wearer walks in (docs/positioning.md,
-        "Heading-aided motion"); a heading older than ``heading_stale_s`` is not used.
+        The particle filter takes the heading as the direction the wearer walks in
+        (docs/positioning.md, "Heading-aided motion"; a heading older than ``heading_stale_s``
+        is not used) and the acceleration's stand/walk belief (:attr:`gait`) as how likely the
+        wearer walks ("Standing or walking").
         """
+        self.gait.add(t, lin_acc_mps2)
         try:
             t, b = float(t), float(bearing_deg)
         except (TypeError, ValueError):
             return
         if math.isfinite(t) and math.isfinite(b):
             self._heading = (t, b % 360.0)
+
+    def walking_belief(self, t: float) -> float | None:
+        """How likely the wearer walks at ``t`` (0..1) from the IMU's acceleration; ``None``
+        without recent linear acceleration (old logs, recordings, a lost IMU)."""
+        return self.gait.p_walking(t)
+
+    def _gait_at(self, t: float) -> tuple[float, float, float] | None:
+        w = self.params.stand_walk_weight
+        if w <= 0.0:
+            return None
+        p = self.gait.p_walking(t)
+        return None if p is None else (p, w, self.params.stand_walk_rate_hz)
 
     def _heading_at(self, t: float) -> float | None:
         h = self._heading
@@ -594,7 +615,7 @@ class Positioner:
         p = self.params
         pf = self._pf
         assert pf is not None
-        pf.predict_to(t, self._heading_at(t))
+        pf.predict_to(t, self._heading_at(t), self._gait_at(t))
         ok = pf.update(
             anchor,
             self._xyz[anchor],

@@ -230,7 +230,7 @@ def scripted_walk(
 
     from uwbnav.errors import MapError
     from uwbnav.planning import RoutePlanner
-    from uwbnav.sim.imu import Imu, ImuParams
+    from uwbnav.sim.imu import Imu, ImuParams, Motion
     from uwbnav.sim.radio import Radio, RadioParams
     from uwbnav.sim.trial import _sim_config, build_daemon, bundled_map, room_occupancy
     from uwbnav.sim.world import ANCHOR_REQUEST_S, make_rngs
@@ -279,8 +279,10 @@ def scripted_walk(
         t = radio_.next_t
         while heading and imu.next_t <= t:
             j = min(int(np.searchsorted(ts, imu.next_t)), len(truth) - 1)
-            h = imu.measure(truth[j][3])
-            pos.set_heading(h.t, (h.yaw_deg + heading_offset) % 360.0)
+            # the walk stands for its first 2 s, then goes at one speed to the end
+            walking = 2.0 <= imu.next_t < t_end
+            h = imu.measure(truth[j][3], Motion(speed if walking else 0.0))
+            pos.set_heading(h.t, (h.yaw_deg + heading_offset) % 360.0, h.lin_acc_mps2)
         i = min(int(np.searchsorted(ts, t)), len(truth) - 1)
         _, x, y, b = truth[i]
         if ask and t >= next_req:
