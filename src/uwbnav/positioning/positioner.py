@@ -16,6 +16,11 @@ has ``valid=False`` and says why in ``note``.
 Given the floor plan (``free_space``, a :class:`~uwbnav.positioning.mapfit.FreeSpace`), every
 fix is kept out of walls and off-map space, and a range over a link the plan says crosses a
 wall is de-biased and down-weighted (docs/positioning.md, "Map-aware positioning").
+
+The IMU's records reach it through ``set_heading(t, bearing, lin_acc_mps2)``: the heading is the
+particles' direction of motion, the linear acceleration feeds :attr:`Positioner.gait` (a
+:class:`~uwbnav.positioning.gait.StandWalkDetector`), whose belief ``walking_belief(t)`` nudges
+the particles' standing/walking state ("Standing or walking").
 """
 
 from __future__ import annotations
