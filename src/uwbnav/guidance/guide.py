@@ -270,15 +270,6 @@ class Guide:
             self._evaluate(t, out)
         return out
 
-    def on_gait(self, t: float, p_walking: float | None) -> None:
-        """The IMU's belief (0..1) that the wearer walks, ``None`` without one.
-
-        It only vetoes: feet the helmet feels still are not walking, whatever the fixes'
-        scatter reads (:attr:`Motion.feet_still`). Without it guidance reads walking from the
-        fixes alone.
-        """
-        self._c.motion.on_gait(t, p_walking)
-
     def tick(self, t: float) -> list[Out]:
         """Time passes: staleness (position/direction lost), repeats, re-route retries."""
         c = self._c

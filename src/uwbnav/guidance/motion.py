@@ -41,11 +41,6 @@ MOVE_BASELINE_S = 1.2
 SCATTER_SIGMAS = 2.5
 #: walking moves the body within this of the way the head faces (people glance aside)
 AHEAD_DEG = 70.0
-#: the IMU's stand/walk belief (0..1) at or below this: the feet are still, whatever the fixes'
-#: scatter says (the detector's standing side; a shuffling step or a turn on the spot stays above)
-FEET_STILL_P = 0.15
-#: ... when it is at most this older or newer than the last fix
-GAIT_FRESH_S = 0.5
 
 
 class Motion:
@@ -64,8 +59,6 @@ class Motion:
         self._hist: deque[tuple[float, float, float]] = deque()
         self._headings: deque[tuple[float, float]] = deque()  # (t, unwrapped bearing) of the last second
         self._stand = StandPoint()
-        self.gait_p: float | None = None  # the IMU's belief that the feet move (None: no IMU belief)
-        self.gait_t: float | None = None
 
     def on_fix(self, t: float, x: float, y: float, error_m: float = 0.0) -> None:
         """A valid fix (``error_m``: its 1σ error estimate).
@@ -81,7 +74,7 @@ class Motion:
             track = (x, y)
         else:
             dt = t - self.pos_t
-            v = self.speed_mps if self.speed_mps >= WALKING_MPS and not self.feet_still else 0.0
+            v = self.speed_mps if self.speed_mps >= WALKING_MPS else 0.0
             px, py = self.pos
             if v > 0.0 and self.heading is not None:
                 ux, uy = heading_vector(self.heading)
@@ -96,7 +89,7 @@ class Motion:
         while self._hist and t - self._hist[0][0] > MOVE_BASELINE_S:
             self._hist.popleft()
         self.valid_run += 1
-        if self.speed_mps < WALKING_MPS or self.feet_still:
+        if self.speed_mps < WALKING_MPS:
             self._stand.add(t, x, y)
         else:
             self._stand.reset()
@@ -122,30 +115,6 @@ class Motion:
         while self._headings and t - self._headings[0][0] > 1.0:
             self._headings.popleft()
         self.heading, self.heading_t = b, t
-
-    def on_gait(self, t: float, p_walking: float | None) -> None:
-        """The IMU's belief that the wearer walks (from the helmet's linear acceleration), or
-        ``None`` when it has none (no acceleration in the records, a lost IMU)."""
-        ok = p_walking is not None and math.isfinite(p_walking)
-        self.gait_p = min(1.0, max(0.0, float(p_walking))) if ok else None
-        self.gait_t = t
-
-    @property
-    def feet_still(self) -> bool:
-        """The IMU says the feet are still, freshly (around the last fix).
-
-        The fixes' scatter reads as a walk where walls scatter the ranges; the helmet feels
-        steps. A person setting off shows steps within about a second, so this never holds for
-        long against a real walk.
-        """
-        p, tg, tf = self.gait_p, self.gait_t, self.pos_t
-        return (
-            p is not None
-            and tg is not None
-            and tf is not None
-            and abs(tf - tg) <= GAIT_FRESH_S
-            and p <= FEET_STILL_P
-        )
 
     def rate_over_dps(self, window_s: float) -> float:
         """Turn rate over the last ``window_s`` of headings (less lag than the smoothed rate)."""
@@ -178,7 +147,7 @@ class Motion:
     def maybe_walking(self) -> bool:
         """The fixes could be a walk (fast enough, got a little way, roughly ahead): for safety,
         which must not wait for a walk to rise above the scatter of bad fixes."""
-        if self.speed_mps < WALKING_MPS or len(self._hist) < 2 or self.feet_still:
+        if self.speed_mps < WALKING_MPS or len(self._hist) < 2:
             return False
         (_, x0, y0), (_, x1, y1) = self._hist[0], self._hist[-1]
         if math.hypot(x1 - x0, y1 - y0) < MOVED_M:
@@ -193,7 +162,7 @@ class Motion:
         building with walls between tag and anchors that is tens of centimetres), and roughly
         the way the head faces: scatter goes any way, walking goes ahead.
         """
-        if self.speed_mps < WALKING_MPS or len(self._hist) < 2 or self.feet_still:
+        if self.speed_mps < WALKING_MPS or len(self._hist) < 2:
             return False
         (_, x0, y0), (_, x1, y1) = self._hist[0], self._hist[-1]
         moved = math.hypot(x1 - x0, y1 - y0)
