@@ -57,24 +57,24 @@ def send_off(c: GuideContext, t: float, out: list[Out], *, spoken: bool) -> None
 
 def nudge(c: GuideContext, t: float, out: list[Out], cmd: str) -> None:
     """A "slight" to a standing user: they turn a little and set off; the walk is then guided."""
-    m, st = c.motion, c.steer
-    s = c.voice.say(t, cmd, out)
-    heard = c.voice.heard_at(s)
-    st.dir_heard_t = heard
-    c.reaction.prompted(heard, direction_of(cmd), m.heading, turning=False)
+    heard = _slight(c, t, out, cmd, turning=False)
     c.state = TripState.WALK
-    st.go_heard_t = heard
-    st.quiet_until = heard + c.reaction.delay_s + c.p.effect_s
+    c.steer.go_heard_t = heard
 
 
 def correction(c: GuideContext, t: float, out: list[Out], cmd: str) -> None:
     """A "slight" to a walking user: one correction, then quiet until it has taken effect."""
-    m, st = c.motion, c.steer
+    _slight(c, t, out, cmd, turning=c.motion.turning())
+
+
+def _slight(c: GuideContext, t: float, out: list[Out], cmd: str, *, turning: bool) -> float:
+    """Say a "slight"; no other direction until it was heard and acted on. Returns when heard."""
     s = c.voice.say(t, cmd, out)
     heard = c.voice.heard_at(s)
-    c.reaction.prompted(heard, direction_of(cmd), m.heading, turning=m.turning())
-    st.quiet_until = heard + c.reaction.delay_s + c.p.effect_s
-    st.dir_heard_t = heard
+    c.steer.dir_heard_t = heard
+    c.reaction.prompted(heard, direction_of(cmd), c.motion.heading, turning=turning)
+    c.steer.quiet_until = heard + c.reaction.delay_s + c.p.effect_s
+    return heard
 
 
 def halt(c: GuideContext, t: float, out: list[Out]) -> None:
