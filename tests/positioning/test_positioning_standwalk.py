@@ -13,6 +13,9 @@ from uwbnav.positioning.params import PositioningParams
 from uwbnav.records import Range
 from uwbnav.sim.imu import Imu, ImuParams, Motion
 
+#: the filter with the detector's push on (it is off by default)
+ON = PositioningParams(stand_walk_weight=1.0)
+
 #: A 20 m × 2.6 m corridor; two anchors side-on where the wearer stops (they say little about
 #: the position along it), two far ones at the ends that read long through the crowd.
 ANCHORS = [
@@ -33,7 +36,7 @@ def _corridor() -> FreeSpace:
 def _walk(seed: int, *, acc: bool, params: PositioningParams | None = None) -> dict:
     """Stand 3 s, walk along +x at 0.8 m/s, stop at x = 10 and stand; what the cloud did."""
     rng = np.random.default_rng(seed)
-    pos = Positioner(ANCHORS, tag_height_m=1.7, free_space=_corridor(), params=params or PositioningParams())
+    pos = Positioner(ANCHORS, tag_height_m=1.7, free_space=_corridor(), params=params or ON)
     imu = Imu(ImuParams(), np.random.default_rng(seed + 100))
     fixes, share = [], {}
     t, k = 0.0, 0

@@ -191,14 +191,16 @@ class PositioningParams:
         "off (the EKF's mean is only projected out of walls). 300 keep a range update near 0.3 ms here.",
     )
     stand_walk_weight: float = tunable(
-        1.0,
+        0.0,
         "",
         0.0,
         1.0,
         "particle filter: how much the IMU's stand/walk detector (positioning/gait.py) adds to the "
         "particles' stop and set-off rates (0 = nothing: the fixed rates, as without an IMU; "
         "docs/positioning.md 'Standing or walking'); without linear acceleration (old logs, "
-        "recordings) it has no effect.",
+        "recordings) it has no effect. Off by default: 1 gave fewer clinic collisions over 200 "
+        "trips (43 -> 31) but no more successes, a larger max error (1.01 -> 1.80 m) and on the "
+        "lab 200 trips 73 -> 71 %, collisions 6 -> 9.",
     )
     stand_walk_rate_hz: float = tunable(
         0.5,
