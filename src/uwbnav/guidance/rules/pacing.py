@@ -49,13 +49,13 @@ def stop_dist_m(c: GuideContext, *, margin: bool = True) -> float:
     With ``margin`` the time :attr:`~uwbnav.guidance.params.GuidanceParams.stop_margin_s` on top
     (the look-ahead of a straight walk); without it the bare stop (a walking turn's sweep).
     """
-    m, p = c.motion, c.p
-    v = max(m.speed_mps, pace_mps(c))
-    if not margin:
-        return v * (c.voice.length_s("stop", tone=STOP_TONE) + safe_simple_delay_s(c) + p.halt_time_s)
-    return v * (
-        c.voice.length_s("stop", tone=STOP_TONE) + safe_simple_delay_s(c) + p.halt_time_s + p.stop_margin_s
-    )
+    v = max(c.motion.speed_mps, pace_mps(c))
+    return v * (_stop_s(c) + c.p.stop_margin_s if margin else _stop_s(c))
+
+
+def _stop_s(c: GuideContext) -> float:
+    """From a "Stop." said now until the user stands: the alert, a safe reaction, the halt."""
+    return c.voice.length_s("stop", tone=STOP_TONE) + safe_simple_delay_s(c) + c.p.halt_time_s
 
 
 def walk_off_m(c: GuideContext) -> float:
@@ -67,10 +67,7 @@ def walk_off_m(c: GuideContext) -> float:
     """
     p = c.p
     relax = (1.0, 0.85, 0.7)[min(c.steer.orient_tries // p.relax_every, 2)]
-    v = pace_mps(c)
-    full = v * (
-        c.voice.length_s("stop", tone=STOP_TONE) + safe_simple_delay_s(c) + p.halt_time_s + p.walk_off_s
-    )
+    full = pace_mps(c) * (_stop_s(c) + p.walk_off_s)
     return max(p.go_min_m, relax * full)
 
 
