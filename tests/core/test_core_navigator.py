@@ -231,3 +231,24 @@ def test_headings_reach_the_positioner_as_map_bearings():
     # a positioner without set_heading (ls/robust stand-ins, fakes) is fine too
     nav.positioner = Positioner()
     nav.feed(Heading(0.3, 10.0))
+
+
+def test_the_snapshot_says_whether_the_helmet_feels_the_wearer_stand_or_walk():
+    from uwbnav.positioning.gait import StandWalkDetector
+
+    class GaitPositioner(Positioner):
+        def __init__(self):
+            self.gait = StandWalkDetector()
+
+        def set_heading(self, t, bearing, lin_acc_mps2=None):
+            self.gait.add(t, lin_acc_mps2)
+
+    nav = make()
+    nav.positioner = GaitPositioner()
+    nav.feed(Heading(0.05, 10.0))
+    assert nav.snapshot()["gait"] == "unknown"  # no acceleration in the records
+    for i in range(2, 40):  # 2 s of a still head at 20 Hz: sensor noise only
+        nav.feed(Heading(0.05 * i, 10.0, lin_acc_mps2=(0.01 * (i % 3), -0.01 * (i % 2), 0.02)))
+    assert nav.snapshot()["gait"] == "standing"
+    nav.positioner = Positioner()  # stand-ins without a detector
+    assert nav.snapshot()["gait"] is None

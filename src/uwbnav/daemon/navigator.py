@@ -529,5 +529,14 @@ class Navigator:
             "anchor_last_range_t": dict(self._last_range_t),
             "missing_anchors": sorted(self._missing_anchors),
             "imu_calib": list(self._imu_calib) if self._imu_calib else None,
+            # standing / walking / unknown from the helmet's linear acceleration: shows the IMU's
+            # acceleration arrives (unknown without it) and what the wearer is doing
+            "gait": self._gait_state(),
             "counters": dict(self.counters),
         }
+
+    def _gait_state(self) -> str | None:
+        gait = getattr(self.positioner, "gait", None)
+        if gait is None or not math.isfinite(self._t):
+            return None
+        return str(gait.current(self._t))
