@@ -19,8 +19,9 @@ wall is de-biased and down-weighted (docs/positioning.md, "Map-aware positioning
 
 The IMU's records reach it through ``set_heading(t, bearing, lin_acc_mps2)``: the heading is the
 particles' direction of motion, the linear acceleration feeds :attr:`Positioner.gait` (a
-:class:`~uwbnav.positioning.gait.StandWalkDetector`), whose belief ``walking_belief(t)`` nudges
-the particles' standing/walking state ("Standing or walking").
+:class:`~uwbnav.positioning.gait.StandWalkDetector`), whose belief ``walking_belief(t)`` can nudge
+the particles' standing/walking state (``stand_walk_weight`` > 0; off by default, "Standing or
+walking").
 """
 
 from __future__ import annotations
@@ -246,7 +247,7 @@ class Positioner:
         w = self.params.stand_walk_weight
         if w <= 0.0:
             return None
-        p = self.gait.p_walking(t)
+        p = self.walking_belief(t)
         return None if p is None else (p, w, self.params.stand_walk_rate_hz)
 
     def _heading_at(self, t: float) -> float | None:
