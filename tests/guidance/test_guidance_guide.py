@@ -251,6 +251,19 @@ def test_arrival_is_an_earcon_at_once_then_the_words_and_needs_several_fixes():
     assert g.state == "arrived"
 
 
+def test_no_direction_prompt_for_a_standing_user_whose_arrival_is_being_confirmed():
+    # the position comes back with the person standing inside the arrival radius, facing away:
+    # "Arrived" follows in a few fixes, so a turn prompt first would only be contradicted
+    route = Route(t=0.0, goal="d", waypoints=((0.0, 0.0), (0.0, 8.0)), length_m=8.0)
+    g, _ = start(route=route, heading=0.0)
+    w = Walk(g).run(3.0, lambda t: (0.0, min(1.0, 0.8 * max(0.0, t - 1.5))), 0.0)
+    w.run(3.0, (0.0, 1.0), 0.0, valid=False)
+    assert [c for _, c in w.log][-2:] == ["stop", "position_lost"]
+    w.run(3.0, (0.0, 7.3), 150.0)
+    after = [c for t, c in w.log if t >= 6.0]
+    assert after == ["position_back", "arrived", "arrived"]
+
+
 def test_repeat_where_am_i_and_snapshot():
     g, _ = start(heading=0.0)
     w = Walk(g).run(1.0, (0.0, 0.0), 0.0)

@@ -123,3 +123,57 @@ def _watch_verdicts(react_s: float) -> list[str]:
 def test_a_turn_the_other_way_before_the_person_could_react_is_not_a_mix_up():
     assert _watch_verdicts(react_s=0.0)[-1] == "wrong_way"  # the old reading: re-prompted at once
     assert "wrong_way" not in _watch_verdicts(react_s=1.0)
+
+
+def _corner_prompt(clearance) -> tuple[list[str], bool | None]:
+    """Walk north at 0.8 m/s up Z_ROUTE's first leg toward its right-angle corner at (0, 4)."""
+    from uwbnav.guidance.rules import walk
+
+    c = guide(clearance=clearance).context
+    c.state = TripState.WALK
+    t = 0.0
+    for i in range(21):
+        t = 0.1 * i
+        c.motion.on_heading(t, 0.0)
+        c.motion.on_fix(t, 0.0, 1.0 + 0.08 * i, 0.05)
+    out: list = []
+    assert walk.corner(c, t, out)
+    watch = c.steer.watch
+    return [o.command for o in out], None if watch is None else watch.walking
+
+
+def test_a_corner_in_the_open_is_turned_while_walking():
+    assert _corner_prompt(lambda x, y: 5.0) == (["turn_right"], True)
+
+
+def test_a_corner_where_a_loosely_read_turn_would_meet_a_wall_is_turned_on_the_spot():
+    # an L of 1.2 m corridors: north along x = 0, then east along y = 4
+    def corridors(x: float, y: float) -> float:
+        north = 0.6 - abs(x) if y <= 4.6 else -1.0
+        east = 0.6 - abs(y - 4.0) if x >= -0.6 else -1.0
+        return max(0.0, north, east)
+
+    # a "turn right" read as a bend (30°) would walk into the corridor's far wall: the turn is
+    # one on the spot, at the corner, ended by the chime
+    assert _corner_prompt(corridors) == (["rotate_right"], False)
+
+
+def test_the_way_out_of_a_corner_keeps_clear_of_a_wall_the_straight_line_runs_along():
+    from uwbnav.guidance.rules import walk
+
+    # the route's way out of the corner runs 0.4 m from a wall's face on its right: a turn
+    # ended 15° past it would walk into the wall, so the turn aims a little off it
+    def wall_south_of_the_east_leg(x: float, y: float) -> float:
+        return max(0.0, y - 3.6) if x > 0.6 else 5.0
+
+    c = guide(clearance=wall_south_of_the_east_leg).context
+    assert c.geom.bearing_out(1, c.p.bend_span_m) == pytest.approx(90.0)
+    c.state = TripState.WALK
+    t = 0.0
+    for i in range(21):
+        t = 0.1 * i
+        c.motion.on_heading(t, 0.0)
+        c.motion.on_fix(t, 0.0, 1.0 + 0.08 * i, 0.05)
+    assert walk.corner(c, t, [])
+    assert c.steer.watch is not None
+    assert 45.0 < c.steer.watch.target_deg < 90.0  # leans north, away from the wall

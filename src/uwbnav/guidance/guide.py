@@ -367,6 +367,8 @@ class Guide:
         if c.state != TripState.HALT and danger_ahead(c, t):
             say_halt(c, t, out)
             return
+        if c.trip.arrive_run > 0 and not m.walking:
+            return  # standing inside the arrival radius: "Arrived" follows in a fix or two
         _HANDLERS[c.state](c, t, out)
         flush_info(c, t, out)
 

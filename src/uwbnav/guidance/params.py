@@ -500,6 +500,20 @@ class GuidanceParams:
         10.0,
         "a goal distance is called out only this much beyond the arrival radius: nearer, arrival itself follows within a couple of steps.",
     )
+    walk_turn_dps: float = tunable(
+        45.0,
+        "deg/s",
+        5.0,
+        360.0,
+        "how fast people turn as they walk (about half their rate on the spot): with the chime's airtime and a simple reaction, the least a walking turn the chime ends can be.",
+    )
+    turn_read_min_deg: float = tunable(
+        30.0,
+        "deg",
+        0.0,
+        180.0,
+        "the least a person turns for 'turn left/right' by their own judgement (a bend: people read it as 30-110 deg): a walking turn at a corner is given only where every amount from this on is clear.",
+    )
     rotation_floor_extra_deg: float = tunable(
         8.0,
         "deg",

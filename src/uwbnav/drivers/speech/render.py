@@ -22,6 +22,7 @@ import shutil
 import subprocess
 import sys
 import threading
+import time
 import wave
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -40,6 +41,9 @@ MIN_SPEECH_S = 0.15
 #: RMS of int16 samples below which a file is considered silent (speech is ~1000-5000)
 SILENCE_RMS = 50.0
 CLI_TIMEOUT_S = 20.0
+#: how long a pyttsx3 render may still be writing its file after ``runAndWait`` returned
+WRITE_WAIT_S = 3.0
+WAV_HEADER_BYTES = 44
 
 
 def cache_name(voice: str, rate_wpm: int, text: str) -> str:
@@ -147,6 +151,27 @@ class _Pyttsx3:
         finally:
             if isinstance(sys.stdout, _DropLine):
                 sys.stdout = old
+        _wait_written(out)
+
+
+def _wait_written(path: Path) -> None:
+    """Wait until espeak's callback has finished writing ``path`` (or ``WRITE_WAIT_S`` passed).
+
+    On a loaded machine pyttsx3's ``runAndWait`` returns before the callback thread has written
+    the audio: the file is there but empty. It is done once it holds more than a header and
+    stops growing.
+    """
+    deadline = time.monotonic() + WRITE_WAIT_S
+    last = -1
+    while time.monotonic() < deadline:
+        try:
+            size = path.stat().st_size
+        except FileNotFoundError:
+            size = -1
+        if size > WAV_HEADER_BYTES and size == last:
+            return
+        last = size
+        time.sleep(0.02)
 
 
 class _EspeakCli:

@@ -9,11 +9,19 @@ a "Stop." (a walking turn would come too late).
 from __future__ import annotations
 
 from uwbnav.frames import deviation_deg, heading_vector
-from uwbnav.guidance.deviation import GO_STRAIGHT, SLIGHT_LEFT, SLIGHT_RIGHT, classify
+from uwbnav.guidance.clearance_probe import SEARCH_STEP_DEG
+from uwbnav.guidance.deviation import (
+    GO_STRAIGHT,
+    ROTATE_LEFT,
+    ROTATE_RIGHT,
+    SLIGHT_LEFT,
+    SLIGHT_RIGHT,
+    classify,
+)
 from uwbnav.guidance.rules.context import GuideContext, Out
 from uwbnav.guidance.rules.corners import corner_soon, next_corner
 from uwbnav.guidance.rules.lookahead import run_ahead
-from uwbnav.guidance.rules.pacing import speed_now, stop_dist_m
+from uwbnav.guidance.rules.pacing import least_rotation_deg, speed_now, stop_dist_m
 from uwbnav.guidance.rules.prompts import correction, halt, turn_prompt
 from uwbnav.guidance.rules.ways import pursuit, safe_bearing
 from uwbnav.guidance.voice import clock_of
@@ -77,22 +85,70 @@ def step(c: GuideContext, t: float, out: list[Out]) -> None:
 
 
 def corner(c: GuideContext, t: float, out: list[Out]) -> bool:
-    """A real corner ahead: its turn, timed to be carried out at the corner."""
+    """A real corner ahead: its turn, timed to be carried out at the corner.
+
+    A turn as they walk where every amount it may be carried out by leaves a clear way on;
+    otherwise (a door frame, a corridor's end) a turn on the spot at the corner, which the
+    chime ends exactly.
+    """
     m, p, g = c.motion, c.p, c.geom
     assert m.pos is not None and m.heading is not None
     k = next_corner(c)
     if k is None:
         return False
-    target = g.bearing_out(k, p.bend_span_m)
+    # the way out as walked from the corner: clear of what the straight line to the route
+    # point beyond would cut through (a grid route's zig-zags round a door frame)
+    corner_xy = g.points[k]
+    target = safe_bearing(c, corner_xy, g.bearing_out(k, p.bend_span_m))
     dev = deviation_deg(target, m.heading)
     cmd = classify(dev, None, p)
     if cmd in (GO_STRAIGHT, SLIGHT_LEFT, SLIGHT_RIGHT):
         return False  # already heading about the way out: pursuit takes it
-    lead = c.voice.length_s(f"{cmd}_clock", command=cmd, clock=clock_of(dev)) + c.reaction.delay_s
+    # on the spot only where the chime can end the turn near enough the way to walk on from
+    # (it cannot end one sooner than a reaction at the turning rate)
+    on_spot = cmd in (ROTATE_LEFT, ROTATE_RIGHT) or (
+        abs(dev) >= least_rotation_deg(c) - p.walk_on_deg
+        and not walking_turn_clear(c, corner_xy, m.heading, dev, g.length_m - g.cum_m[k])
+    )
     dist = g.distance_to(m.pos, k)
-    if dist > speed_now(c, t) * lead + p.corner_lead_m:
-        return False
+    if on_spot:
+        cmd = ROTATE_RIGHT if dev > 0 else ROTATE_LEFT
+        # they stop about at the corner: the prompt, their reaction and half their halt
+        lead = c.voice.length_s(cmd) + c.reaction.delay_s + 0.5 * p.halt_time_s
+        if dist > speed_now(c, t) * lead:
+            return False
+    else:
+        lead = c.voice.length_s(f"{cmd}_clock", command=cmd, clock=clock_of(dev)) + c.reaction.delay_s
+        if dist > speed_now(c, t) * lead + p.corner_lead_m:
+            return False
     # this corner and the zig-zag waypoints of the same bend are taken by this one turn
     c.trip.corners_done.update(j for j in range(k, g.last_index) if g.cum_m[j] - g.cum_m[k] <= p.bend_span_m)
-    turn_prompt(c, t, out, cmd, target, dev, walking=True)
+    turn_prompt(c, t, out, cmd, target, dev, walking=not on_spot)
+    return True
+
+
+def walking_turn_clear(
+    c: GuideContext, at: tuple[float, float], heading: float, dev: float, to_goal_m: float
+) -> bool:
+    """Every way a walking turn of ``dev`` may end on, from ``at``, is clear for a stop.
+
+    People turn by their own amount (a "turn" is read as anything from a bend to more than a
+    right angle) unless the chime ends it first, and the chime cannot end it sooner than the
+    turning rate times its airtime and a simple reaction: the turn may land anywhere from the
+    least of those readings to past the target by that. Checked as far as a stop takes, or
+    the goal (``to_goal_m`` on from the corner) if that is nearer: arrival stops them there.
+    """
+    p = c.p
+    sign = 1 if dev > 0 else -1
+    r = c.reaction
+    least = p.walk_turn_dps * (c.voice.chime_length_s() + r.simple_share_now * r.delay_s)
+    lo = min(abs(dev), p.turn_read_min_deg)
+    hi = max(abs(dev) + p.turn_error_deg, least)
+    need = c.probe.need_m(at, p.body_radius_m + p.danger_buffer_m)
+    walk = min(stop_dist_m(c, margin=False), to_goal_m)
+    a = lo
+    while a <= hi + 1e-9:
+        if c.probe.run_m(at, heading + sign * a, need, walk) < walk:
+            return False
+        a += SEARCH_STEP_DEG
     return True
