@@ -157,6 +157,13 @@ def test_a_corner_where_a_loosely_read_turn_would_meet_a_wall_is_turned_on_the_s
     # one on the spot, at the corner, ended by the chime
     assert _corner_prompt(corridors) == (["rotate_right"], False)
 
+    # where the way out is itself too short to send anyone along (a recess 0.8 m deep), a stop
+    # at the corner would leave them with nowhere to go: the walking turn, under the look-ahead
+    def recess(x: float, y: float) -> float:
+        return corridors(x, y) if x < 0.8 else 0.0
+
+    assert _corner_prompt(recess) == (["turn_right"], True)
+
 
 def test_the_way_out_of_a_corner_keeps_clear_of_a_wall_the_straight_line_runs_along():
     from uwbnav.guidance.rules import walk

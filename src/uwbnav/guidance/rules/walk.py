@@ -21,9 +21,9 @@ from uwbnav.guidance.deviation import (
 from uwbnav.guidance.rules.context import GuideContext, Out
 from uwbnav.guidance.rules.corners import corner_soon, next_corner
 from uwbnav.guidance.rules.lookahead import run_ahead
-from uwbnav.guidance.rules.pacing import least_rotation_deg, speed_now, stop_dist_m
+from uwbnav.guidance.rules.pacing import least_rotation_deg, speed_now, stop_dist_m, walk_off_m
 from uwbnav.guidance.rules.prompts import correction, halt, turn_prompt
-from uwbnav.guidance.rules.ways import pursuit, safe_bearing
+from uwbnav.guidance.rules.ways import go_need_m, pursuit, safe_bearing
 from uwbnav.guidance.voice import clock_of
 
 
@@ -110,6 +110,12 @@ def corner(c: GuideContext, t: float, out: list[Out]) -> bool:
         abs(dev) >= least_rotation_deg(c) - p.walk_on_deg
         and not walking_turn_clear(c, corner_xy, m.heading, dev, g.length_m - g.cum_m[k])
     )
+    if on_spot and cmd not in (ROTATE_LEFT, ROTATE_RIGHT):
+        # ... and where, once turned, they can be sent off along the way out: in a tight spot a
+        # stop at the corner leaves them standing with nowhere clear to go, while a walking turn
+        # keeps them going under the look-ahead's watch
+        walk = min(walk_off_m(c), g.length_m - g.cum_m[k])
+        on_spot = c.probe.run_m(corner_xy, target, go_need_m(c, corner_xy), walk) >= walk
     dist = g.distance_to(m.pos, k)
     if on_spot:
         cmd = ROTATE_RIGHT if dev > 0 else ROTATE_LEFT
