@@ -125,10 +125,8 @@ def test_a_turn_the_other_way_before_the_person_could_react_is_not_a_mix_up():
     assert "wrong_way" not in _watch_verdicts(react_s=1.0)
 
 
-def _corner_prompt(clearance) -> tuple[list[str], bool | None]:
+def _walking_to_the_corner(clearance) -> tuple[GuideContext, float]:
     """Walk north at 0.8 m/s up Z_ROUTE's first leg toward its right-angle corner at (0, 4)."""
-    from uwbnav.guidance.rules import walk
-
     c = guide(clearance=clearance).context
     c.state = TripState.WALK
     t = 0.0
@@ -136,6 +134,14 @@ def _corner_prompt(clearance) -> tuple[list[str], bool | None]:
         t = 0.1 * i
         c.motion.on_heading(t, 0.0)
         c.motion.on_fix(t, 0.0, 1.0 + 0.08 * i, 0.05)
+    return c, t
+
+
+def _corner_prompt(clearance) -> tuple[list[str], bool | None]:
+    """The corner's prompt (commands said) and whether its turn is watched as a walking one."""
+    from uwbnav.guidance.rules import walk
+
+    c, t = _walking_to_the_corner(clearance)
     out: list = []
     assert walk.corner(c, t, out)
     watch = c.steer.watch
@@ -173,14 +179,8 @@ def test_the_way_out_of_a_corner_keeps_clear_of_a_wall_the_straight_line_runs_al
     def wall_south_of_the_east_leg(x: float, y: float) -> float:
         return max(0.0, y - 3.6) if x > 0.6 else 5.0
 
-    c = guide(clearance=wall_south_of_the_east_leg).context
+    c, t = _walking_to_the_corner(wall_south_of_the_east_leg)
     assert c.geom.bearing_out(1, c.p.bend_span_m) == pytest.approx(90.0)
-    c.state = TripState.WALK
-    t = 0.0
-    for i in range(21):
-        t = 0.1 * i
-        c.motion.on_heading(t, 0.0)
-        c.motion.on_fix(t, 0.0, 1.0 + 0.08 * i, 0.05)
     assert walk.corner(c, t, [])
     assert c.steer.watch is not None
     assert 45.0 < c.steer.watch.target_deg < 90.0  # leans north, away from the wall
