@@ -3,7 +3,8 @@
 A walking user is corrected only when they would otherwise drift off the route or head well
 away from it, and only once the last correction could have taken effect; a correction heading
 for something the route does not explain is said at once, and a big turn toward something is
-a "Stop." (a walking turn would come too late).
+a "Stop." (a walking turn would come too late). A corner is turned as they walk only where
+every amount the turn may be carried out by leaves a clear way on; otherwise on the spot, at it.
 """
 
 from __future__ import annotations
@@ -119,7 +120,8 @@ def corner(c: GuideContext, t: float, out: list[Out]) -> bool:
     dist = g.distance_to(m.pos, k)
     if on_spot:
         cmd = ROTATE_RIGHT if dev > 0 else ROTATE_LEFT
-        # they stop about at the corner: the prompt, their reaction and half their halt
+        # they stop about at the corner: the prompt, their reaction, and their halt (slowing
+        # evenly, a halt covers half the ground of walking on for as long)
         lead = c.voice.length_s(cmd) + c.reaction.delay_s + 0.5 * p.halt_time_s
         if dist > speed_now(c, t) * lead:
             return False
