@@ -11,15 +11,13 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from uwbnav.frames import deviation_deg, wrap360
+from uwbnav.guidance.clearance_probe import SEARCH_STEP_DEG
 from uwbnav.guidance.deviation import ROTATE_LEFT, ROTATE_RIGHT, SLIGHT_LEFT, SLIGHT_RIGHT
 from uwbnav.guidance.rules.context import GuideContext, Out
 from uwbnav.guidance.rules.pacing import least_rotation_deg, walk_off_m
 from uwbnav.guidance.rules.prompts import nudge, send_off, turn_prompt
-from uwbnav.guidance.rules.ways import far_way, go_need_m, safe_bearing
+from uwbnav.guidance.rules.ways import fan_clear, far_way, go_need_m, safe_bearing
 from uwbnav.guidance.trip_state import TripState
-
-#: the angular step of the searches over headings (deg): finer than a person can turn to
-SEARCH_STEP_DEG = 5.0
 
 
 def step(c: GuideContext, t: float, out: list[Out]) -> None:
@@ -114,22 +112,3 @@ def reachable_way(
                 break
             a += SEARCH_STEP_DEG
     return None if best is None else best[1]
-
-
-def fan_clear(
-    c: GuideContext,
-    pos: tuple[float, float],
-    heading: float,
-    sign: int,
-    need: float,
-    walk: float,
-    read_deg: tuple[float, float],
-) -> bool:
-    """Every heading a prompt read as ``read_deg`` of turning may leave a standing user on is clear."""
-    lo, hi = read_deg
-    a = lo
-    while a <= hi + 1e-9:  # the fan is the spread: each of its rays exactly
-        if c.probe.run_m(pos, heading + sign * a, need, walk) < walk:
-            return False
-        a += SEARCH_STEP_DEG
-    return True

@@ -10,7 +10,6 @@ every amount the turn may be carried out by leaves a clear way on; otherwise on 
 from __future__ import annotations
 
 from uwbnav.frames import deviation_deg, heading_vector
-from uwbnav.guidance.clearance_probe import SEARCH_STEP_DEG
 from uwbnav.guidance.deviation import (
     GO_STRAIGHT,
     ROTATE_LEFT,
@@ -24,7 +23,7 @@ from uwbnav.guidance.rules.corners import corner_soon, next_corner
 from uwbnav.guidance.rules.lookahead import run_ahead
 from uwbnav.guidance.rules.pacing import least_rotation_deg, speed_now, stop_dist_m, walk_off_m
 from uwbnav.guidance.rules.prompts import correction, halt, turn_prompt
-from uwbnav.guidance.rules.ways import go_need_m, pursuit, safe_bearing
+from uwbnav.guidance.rules.ways import fan_clear, go_need_m, pursuit, safe_bearing
 from uwbnav.guidance.voice import clock_of
 
 
@@ -107,15 +106,16 @@ def corner(c: GuideContext, t: float, out: list[Out]) -> bool:
         return False  # already heading about the way out: pursuit takes it
     # on the spot only where the chime can end the turn near enough the way to walk on from
     # (it cannot end one sooner than a reaction at the turning rate)
+    to_goal = g.length_m - g.cum_m[k]
     on_spot = cmd in (ROTATE_LEFT, ROTATE_RIGHT) or (
         abs(dev) >= least_rotation_deg(c) - p.walk_on_deg
-        and not walking_turn_clear(c, corner_xy, m.heading, dev, g.length_m - g.cum_m[k])
+        and not walking_turn_clear(c, corner_xy, m.heading, dev, to_goal)
     )
     if on_spot and cmd not in (ROTATE_LEFT, ROTATE_RIGHT):
         # ... and where, once turned, they can be sent off along the way out: in a tight spot a
         # stop at the corner leaves them standing with nowhere clear to go, while a walking turn
         # keeps them going under the look-ahead's watch
-        walk = min(walk_off_m(c), g.length_m - g.cum_m[k])
+        walk = min(walk_off_m(c), to_goal)
         on_spot = c.probe.run_m(corner_xy, target, go_need_m(c, corner_xy), walk) >= walk
     dist = g.distance_to(m.pos, k)
     if on_spot:
@@ -153,10 +153,4 @@ def walking_turn_clear(
     lo = min(abs(dev), p.turn_read_min_deg)
     hi = max(abs(dev) + p.turn_error_deg, least)
     need = c.probe.need_m(at, p.body_radius_m + p.danger_buffer_m)
-    walk = min(stop_dist_m(c, margin=False), to_goal_m)
-    a = lo
-    while a <= hi + 1e-9:
-        if c.probe.run_m(at, heading + sign * a, need, walk) < walk:
-            return False
-        a += SEARCH_STEP_DEG
-    return True
+    return fan_clear(c, at, heading, sign, need, min(stop_dist_m(c, margin=False), to_goal_m), (lo, hi))

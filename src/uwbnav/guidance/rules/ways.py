@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from uwbnav.frames import bearing_deg
+from uwbnav.guidance.clearance_probe import SEARCH_STEP_DEG
 from uwbnav.guidance.rules.context import GuideContext
 from uwbnav.guidance.rules.pacing import pace_mps
 
@@ -68,3 +69,26 @@ def go_need_m(c: GuideContext, pos: tuple[float, float]) -> float:
     relax = min(c.steer.orient_tries // p.relax_every, 2)
     want = p.body_radius_m + p.safety_buffer_m * (1.0, 0.5, 0.2)[relax]
     return c.probe.need_m(pos, want)
+
+
+def fan_clear(
+    c: GuideContext,
+    pos: tuple[float, float],
+    heading: float,
+    sign: int,
+    need: float,
+    walk: float,
+    read_deg: tuple[float, float],
+) -> bool:
+    """Every heading a turn of ``read_deg`` (toward ``sign``) may leave the user on is clear.
+
+    Clear means a walk of ``walk`` metres from ``pos`` keeping ``need`` of room, along each ray of
+    the fan at the search step.
+    """
+    lo, hi = read_deg
+    a = lo
+    while a <= hi + 1e-9:  # the fan is the spread: each of its rays exactly
+        if c.probe.run_m(pos, heading + sign * a, need, walk) < walk:
+            return False
+        a += SEARCH_STEP_DEG
+    return True
