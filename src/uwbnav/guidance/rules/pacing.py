@@ -71,13 +71,15 @@ def walk_off_m(c: GuideContext) -> float:
     return max(p.go_min_m, relax * full)
 
 
+def chime_endable_deg(c: GuideContext, rate_dps: float) -> float:
+    """How far a turn at ``rate_dps`` goes on after a chime said now: its airtime and a simple reaction."""
+    r = c.reaction
+    return rate_dps * (c.voice.chime_length_s() + r.simple_share_now * r.delay_s)
+
+
 def least_rotation_deg(c: GuideContext) -> float:
     """The smallest turn on the spot a chime can end: the turning rate over a simple reaction."""
-    r = c.reaction
-    return (
-        r.rotate_dps * (c.voice.chime_length_s() + r.simple_share_now * r.delay_s)
-        + c.p.rotation_floor_extra_deg
-    )
+    return chime_endable_deg(c, c.reaction.rotate_dps) + c.p.rotation_floor_extra_deg
 
 
 def arrival_lead_s(c: GuideContext, t: float) -> float:

@@ -21,7 +21,13 @@ from uwbnav.guidance.deviation import (
 from uwbnav.guidance.rules.context import GuideContext, Out
 from uwbnav.guidance.rules.corners import corner_soon, next_corner
 from uwbnav.guidance.rules.lookahead import run_ahead
-from uwbnav.guidance.rules.pacing import least_rotation_deg, speed_now, stop_dist_m, walk_off_m
+from uwbnav.guidance.rules.pacing import (
+    chime_endable_deg,
+    least_rotation_deg,
+    speed_now,
+    stop_dist_m,
+    walk_off_m,
+)
 from uwbnav.guidance.rules.prompts import correction, halt, turn_prompt
 from uwbnav.guidance.rules.ways import fan_clear, go_need_m, pursuit, safe_bearing
 from uwbnav.guidance.voice import clock_of
@@ -104,31 +110,35 @@ def corner(c: GuideContext, t: float, out: list[Out]) -> bool:
     cmd = classify(dev, None, p)
     if cmd in (GO_STRAIGHT, SLIGHT_LEFT, SLIGHT_RIGHT):
         return False  # already heading about the way out: pursuit takes it
-    # on the spot only where the chime can end the turn near enough the way to walk on from
-    # (it cannot end one sooner than a reaction at the turning rate)
+    rotate = ROTATE_RIGHT if dev > 0 else ROTATE_LEFT
+    v, dist = speed_now(c, t), g.distance_to(m.pos, k)
+    # a walking turn is said its airtime and a reaction before the corner, less corner_lead_m;
+    # a turn on the spot so that they stop about at the corner: the prompt, their reaction, and
+    # their halt (slowing evenly, a halt covers half the ground of walking on for as long)
+    walk_due = (
+        dist
+        <= v * (c.voice.length_s(f"{cmd}_clock", command=cmd, clock=clock_of(dev)) + c.reaction.delay_s)
+        + p.corner_lead_m
+    )
+    spot_due = dist <= v * (c.voice.length_s(rotate) + c.reaction.delay_s + 0.5 * p.halt_time_s)
+    if not (walk_due or spot_due):
+        return False  # neither is due yet: the map checks below wait for the corner to near
     to_goal = g.length_m - g.cum_m[k]
-    on_spot = cmd in (ROTATE_LEFT, ROTATE_RIGHT) or (
+    walk = min(walk_off_m(c), to_goal)
+    # on the spot only where the chime can end the turn near enough the way to walk on from (it
+    # cannot end one sooner than a reaction at the turning rate), and where, once turned, they
+    # can be sent off along the way out: in a tight spot a stop at the corner leaves them
+    # standing with nowhere clear to go, while a walking turn keeps them going under the
+    # look-ahead's watch
+    on_spot = cmd == rotate or (
         abs(dev) >= least_rotation_deg(c) - p.walk_on_deg
         and not walking_turn_clear(c, corner_xy, m.heading, dev, to_goal)
+        and c.probe.run_m(corner_xy, target, go_need_m(c, corner_xy), walk) >= walk
     )
-    if on_spot and cmd not in (ROTATE_LEFT, ROTATE_RIGHT):
-        # ... and where, once turned, they can be sent off along the way out: in a tight spot a
-        # stop at the corner leaves them standing with nowhere clear to go, while a walking turn
-        # keeps them going under the look-ahead's watch
-        walk = min(walk_off_m(c), to_goal)
-        on_spot = c.probe.run_m(corner_xy, target, go_need_m(c, corner_xy), walk) >= walk
-    dist = g.distance_to(m.pos, k)
+    if not (spot_due if on_spot else walk_due):
+        return False
     if on_spot:
-        cmd = ROTATE_RIGHT if dev > 0 else ROTATE_LEFT
-        # they stop about at the corner: the prompt, their reaction, and their halt (slowing
-        # evenly, a halt covers half the ground of walking on for as long)
-        lead = c.voice.length_s(cmd) + c.reaction.delay_s + 0.5 * p.halt_time_s
-        if dist > speed_now(c, t) * lead:
-            return False
-    else:
-        lead = c.voice.length_s(f"{cmd}_clock", command=cmd, clock=clock_of(dev)) + c.reaction.delay_s
-        if dist > speed_now(c, t) * lead + p.corner_lead_m:
-            return False
+        cmd = rotate
     # this corner and the zig-zag waypoints of the same bend are taken by this one turn
     c.trip.corners_done.update(j for j in range(k, g.last_index) if g.cum_m[j] - g.cum_m[k] <= p.bend_span_m)
     turn_prompt(c, t, out, cmd, target, dev, walking=not on_spot)
@@ -148,9 +158,7 @@ def walking_turn_clear(
     """
     p = c.p
     sign = 1 if dev > 0 else -1
-    r = c.reaction
-    least = p.walk_turn_dps * (c.voice.chime_length_s() + r.simple_share_now * r.delay_s)
     lo = min(abs(dev), p.turn_read_min_deg)
-    hi = max(abs(dev) + p.turn_error_deg, least)
+    hi = max(abs(dev) + p.turn_error_deg, chime_endable_deg(c, p.walk_turn_dps))
     need = c.probe.need_m(at, p.body_radius_m + p.danger_buffer_m)
     return fan_clear(c, at, heading, sign, need, min(stop_dist_m(c, margin=False), to_goal_m), (lo, hi))
