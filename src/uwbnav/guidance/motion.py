@@ -1,8 +1,9 @@
 """What the sensors say about the user's body: where, which way, how fast, standing or not.
 
 Kept across trips (the device is worn all day); the guide asks it questions and never keeps its
-own copies. Speeds come from the valid fixes over a short baseline (fix noise over 0.1 s reads
-as ~1 m/s, over 0.6 s as ~0.1–0.2 m/s); the turn rate from the heading, smoothed with a short
+own copies. Speeds are the slope of a straight-line fit through the last second of valid fixes
+(the distance between two fixes 0.6 s apart read a 0.9 m/s walker as 1.3–1.7 m/s where walls
+scatter the fixes, and every stop distance grew with it); the turn rate from the heading, smoothed with a short
 time constant; where a standing user stands from the mean of their fixes since they stopped
 (:class:`~uwbnav.guidance.stand_point.StandPoint`).
 """
@@ -19,8 +20,15 @@ from uwbnav.guidance.stand_point import StandPoint
 RATE_GAP_S = 0.5
 #: the turn rate is smoothed with this time constant
 RATE_TAU_S = 0.25
-#: speed is measured over this much fix history
-SPEED_BASELINE_S = 0.6
+#: speed is fitted over this much fix history. A fit through every fix of a second averages
+#: their scatter (0.1–0.3 m in a building) that the distance between the ends of a shorter
+#: baseline took at face value; measured against the 0.6 s two-fix speed (`uwbnav simulate`,
+#: default person): lab 100 trips 67 -> 78 % (s0), 74 -> 78 % (s1), clinic 100 trips 55 -> 63 %
+#: with collisions 16 -> 9 (s0); 1.0 s also beat a fit over 0.8 s in the clinic (40 trips)
+SPEED_FIT_S = 1.0
+#: a fit needs this many fixes spanning at least :data:`SPEED_MIN_SPAN_S`
+SPEED_MIN_FIXES = 3
+SPEED_MIN_SPAN_S = 0.3
 #: slower than this over the baseline: standing (fix noise alone reads 0.1–0.2 m/s)
 STANDING_MPS = 0.2
 #: faster than this: walking (the slowest walkers do 0.3 m/s; standing fix noise reads 0.1–0.25)
@@ -57,6 +65,7 @@ class Motion:
         self.valid_run = 0
         self.error_m = 0.0
         self._hist: deque[tuple[float, float, float]] = deque()
+        self._speed_mps = 0.0
         self._headings: deque[tuple[float, float]] = deque()  # (t, unwrapped bearing) of the last second
         self._stand = StandPoint()
 
@@ -88,6 +97,7 @@ class Motion:
         self._hist.append((t, x, y))
         while self._hist and t - self._hist[0][0] > MOVE_BASELINE_S:
             self._hist.popleft()
+        self._speed_mps = self._fit_speed()
         self.valid_run += 1
         if self.speed_mps < WALKING_MPS:
             self._stand.add(t, x, y)
@@ -130,18 +140,26 @@ class Motion:
 
     @property
     def speed_mps(self) -> float:
-        """Speed over the last :data:`SPEED_BASELINE_S` of valid fixes."""
+        """Speed over the last :data:`SPEED_FIT_S` of valid fixes (0 until there are enough)."""
+        return self._speed_mps
+
+    def _fit_speed(self) -> float:
+        """The slope of a least-squares line through the recent fixes, x and y against time."""
         h = self._hist
-        if len(h) < 2:
+        if len(h) < SPEED_MIN_FIXES:
             return 0.0
-        t1, x1, y1 = h[-1]
-        i = len(h) - 1
-        while i > 0 and t1 - h[i - 1][0] <= SPEED_BASELINE_S:
-            i -= 1
-        t0, x0, y0 = h[i]
-        if t1 - t0 < 0.3:
+        t1 = h[-1][0]
+        pts = [q for q in h if t1 - q[0] <= SPEED_FIT_S + 1e-9]
+        if len(pts) < SPEED_MIN_FIXES or t1 - pts[0][0] < SPEED_MIN_SPAN_S:
             return 0.0
-        return min(2.5, math.hypot(x1 - x0, y1 - y0) / (t1 - t0))
+        n = len(pts)
+        mt = sum(q[0] for q in pts) / n
+        mx = sum(q[1] for q in pts) / n
+        my = sum(q[2] for q in pts) / n
+        stt = sum((q[0] - mt) ** 2 for q in pts)
+        vx = sum((q[0] - mt) * (q[1] - mx) for q in pts) / stt
+        vy = sum((q[0] - mt) * (q[2] - my) for q in pts) / stt
+        return min(2.5, math.hypot(vx, vy))
 
     @property
     def maybe_walking(self) -> bool:
