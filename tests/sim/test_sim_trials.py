@@ -186,6 +186,15 @@ def test_demo_shows_the_route_distance_as_the_voice_says_it(capsys) -> None:
     assert lines[2].startswith("  shortest walk from the true start")
 
 
+def test_demo_marks_earcons_so_no_phrase_reads_twice() -> None:
+    from uwbnav.cli.demo import _shown
+
+    # the arrival earcon is followed by the words: the printout must not read "Arrived" twice
+    assert _shown("Arrived at goal: the door.", "arrived") == "(arrival tone)"
+    assert _shown("Stop.", "alert") == "Stop. (alert: three beeps)"
+    assert _shown("Go straight.", None) == "Go straight."
+
+
 def test_route_lines_round_like_speech() -> None:
     from types import SimpleNamespace
 

@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     for line in route_lines(result):
         print(f"  {line}")
     for s in result.says:
-        print(f"  {s.t:6.1f} s  ({s.true_xy[0]:.2f}, {s.true_xy[1]:.2f})  {s.text}")
+        print(f"  {s.t:6.1f} s  ({s.true_xy[0]:.2f}, {s.true_xy[1]:.2f})  {_shown(s.text, s.tone)}")
     print(
         f"{result.outcome}: walked {result.walked_m:.1f} m in {result.time_s:.1f} s "
         f"(path ratio {result.path_ratio:.2f}); {'no collision' if not result.collision else 'COLLISION'}"
@@ -65,8 +65,17 @@ def run(args: argparse.Namespace) -> int:
     if args.speak:
         from uwbnav.records import Say
 
-        _speak([Say(s.t, s.command, s.text) for s in result.says])
+        _speak([Say(s.t, s.command, s.text) for s in result.says if s.tone != "arrived"])
     return 0 if result.success else 1
+
+
+#: how an earcon shows in the printout (the words it stands for, or the words that follow it)
+_TONE_SHOWN = {"arrived": "(arrival tone)", "alert": "{text} (alert: three beeps)"}
+
+
+def _shown(text: str, tone: str | None) -> str:
+    """The printed line for a phrase: an earcon is marked as one, so it does not read as words twice."""
+    return _TONE_SHOWN.get(tone or "", "{text}").format(text=text)
 
 
 def route_lines(result) -> list[str]:

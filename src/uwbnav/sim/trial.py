@@ -68,6 +68,7 @@ class Spoken:
     text: str
     true_xy: tuple[float, float]
     est_xy: tuple[float, float] | None
+    tone: str | None = None  # played as this earcon instead of the words (records.Say.tone)
 
 
 @dataclass
@@ -392,7 +393,7 @@ def _run(
                 if o.valid:
                     est[0] = (o.x_m, o.y_m)
             elif isinstance(o, Say):
-                says.append(Spoken(o.t, o.command, o.text, walker.xy, est[0]))
+                says.append(Spoken(o.t, o.command, o.text, walker.xy, est[0], o.tone))
                 world.hear(o)
             elif isinstance(o, Route):
                 routes.append(o)
