@@ -24,7 +24,8 @@ RATE_TAU_S = 0.25
 #: their scatter (0.1–0.3 m in a building) that the distance between the ends of a shorter
 #: baseline took at face value; measured against the 0.6 s two-fix speed (`uwbnav simulate`,
 #: default person): lab 100 trips 67 -> 78 % (s0), 74 -> 78 % (s1), clinic 100 trips 55 -> 63 %
-#: with collisions 16 -> 9 (s0); 1.0 s also beat a fit over 0.8 s in the clinic (40 trips)
+#: with collisions 16 -> 9 (s0) but 40 trips of s1 55 -> 47.5 % (7 -> 8); 1.0 s also beat a fit
+#: over 0.8 s in the clinic (40 trips)
 SPEED_FIT_S = 1.0
 #: a fit needs this many fixes spanning at least :data:`SPEED_MIN_SPAN_S`
 SPEED_MIN_FIXES = 3
