@@ -63,19 +63,22 @@ def run(args: argparse.Namespace) -> int:
 
         print(f"plot: {plot_trial(result, args.plot)}")
     if args.speak:
+        from uwbnav.guidance.voice import ARRIVAL_TONE
         from uwbnav.records import Say
 
-        _speak([Say(s.t, s.command, s.text) for s in result.says if s.tone != "arrived"])
+        _speak([Say(s.t, s.command, s.text) for s in result.says if s.tone != ARRIVAL_TONE])
     return 0 if result.success else 1
 
 
-#: how an earcon shows in the printout (the words it stands for, or the words that follow it)
-_TONE_SHOWN = {"arrived": "(arrival tone)", "alert": "{text} (alert: three beeps)"}
-
-
 def _shown(text: str, tone: str | None) -> str:
-    """The printed line for a phrase: an earcon is marked as one, so it does not read as words twice."""
-    return _TONE_SHOWN.get(tone or "", "{text}").format(text=text)
+    """The printed line for a phrase: an earcon is marked as one, so it does not read as words twice.
+
+    The arrival earcon is followed by the words it stands for; the alert is the "Stop." itself.
+    """
+    from uwbnav.guidance.voice import ARRIVAL_TONE, STOP_TONE
+
+    shown = {ARRIVAL_TONE: "(arrival tone)", STOP_TONE: "{text} (alert: three beeps)"}
+    return shown.get(tone or "", "{text}").format(text=text)
 
 
 def route_lines(result) -> list[str]:

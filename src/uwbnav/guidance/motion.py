@@ -30,7 +30,7 @@ SPEED_FIT_S = 1.0
 #: a fit needs this many fixes spanning at least :data:`SPEED_MIN_SPAN_S`
 SPEED_MIN_FIXES = 3
 SPEED_MIN_SPAN_S = 0.3
-#: slower than this over the baseline: standing (fix noise alone reads 0.1–0.2 m/s)
+#: slower than this over the fit: standing (fix noise alone reads 0.1–0.2 m/s)
 STANDING_MPS = 0.2
 #: faster than this: walking (the slowest walkers do 0.3 m/s; standing fix noise reads 0.1–0.25)
 WALKING_MPS = 0.28
