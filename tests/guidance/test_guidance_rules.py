@@ -7,7 +7,7 @@ import dataclasses
 import pytest
 
 from uwbnav.guidance import Catalog, GuidanceParams, Guide
-from uwbnav.guidance.rules import corners, halt, lookahead, pacing
+from uwbnav.guidance.rules import chime_learning, corners, halt, lookahead, pacing
 from uwbnav.guidance.rules.context import GuideContext, Steering, TripProgress
 from uwbnav.guidance.trip_state import TripState
 from uwbnav.guidance.voice import STOP_TONE
@@ -184,3 +184,30 @@ def test_the_way_out_of_a_corner_keeps_clear_of_a_wall_the_straight_line_runs_al
     assert walk.corner(c, t, [])
     assert c.steer.watch is not None
     assert 45.0 < c.steer.watch.target_deg < 90.0  # leans north, away from the wall
+
+
+def _chimed_turn_stops_at(turned_deg: float, asked_deg: float) -> list[float]:
+    """A turn on the spot of ``asked_deg`` to the right, chimed at 2.0 s (heard 2.3 s), at rest
+    after ``turned_deg`` from 3.0 s on; returns the simple-reaction shares learnt from it."""
+    c = guide().context
+    c.steer.chime_heard = (2.3, 1, 1.0)
+    c.steer.chime_turn = (1.0, 0.0, asked_deg)
+    t = 1.0
+    while t < 4.5:
+        t = round(t + 0.05, 3)
+        h = min(turned_deg, turned_deg * (t - 1.0) / 2.0)  # turning until 3.0 s, then still
+        c.motion.on_heading(t, h)
+        chime_learning.watch_chime_reaction(c, t)
+    assert c.steer.chime_heard is None  # the stop was seen
+    return list(c.reaction._stops)
+
+
+def test_a_chimed_turn_that_stops_near_its_target_teaches_the_simple_reaction():
+    assert len(_chimed_turn_stops_at(100.0, 110.0)) == 1
+
+
+def test_a_turn_that_stops_well_short_of_its_target_was_the_persons_own_stop_not_a_reaction():
+    # they stopped 0.7 s after hearing the chime, 60° short of where it was timed to end the
+    # turn: their own amount ran out. Taken as a reaction it would read a simple delay of 0.7
+    # of the choice delay, and every later chime would come late
+    assert _chimed_turn_stops_at(100.0, 160.0) == []

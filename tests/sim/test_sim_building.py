@@ -85,3 +85,19 @@ def test_bench_positioning_reports_walk_fix_quality_and_update_time():
         assert key in out
     assert out["in_wall"] == 0 and out["coverage"] > 0.9
     assert 0.0 < out["update_ms_median"] < 20.0
+
+
+def test_a_survey_the_product_refuses_leaves_that_trip_uncalibrated_and_the_batch_goes_on():
+    # trial 41 of batch seed 1 on the clinic: the room's drawn antenna offsets spread 0.70 m over
+    # its 16 anchors, which `uwbnav calibrate` rejects as contradicting each other (limit 0.6 m);
+    # this used to end the whole `uwbnav simulate` batch with that error
+    from uwbnav.sim.batch import SEED_STRIDE, BatchSummary
+    from uwbnav.sim.trial import TrialSpec, bundled_map, run_trial
+
+    clinic = str(bundled_map("clinic"))
+    refused = run_trial(TrialSpec(1 * SEED_STRIDE + 41, clinic), timeout_s=0.5)
+    fine = run_trial(TrialSpec(1 * SEED_STRIDE + 40, clinic), timeout_s=0.5)
+    assert not refused.calibrated and fine.calibrated
+    assert refused.outcome == "timeout"  # the trip itself ran, on an uncalibrated installation
+    summary = BatchSummary("static", 1, [refused, fine], 1.0, person="default", map_name="clinic")
+    assert summary.to_dict()["uncalibrated_trips"] == 1

@@ -110,3 +110,27 @@ def test_the_default_person_has_none_of_the_stress_traits() -> None:
     for i in range(200):
         w.hear(Say(float(i), "turn_left", "Turn left."))
     assert not w.missed and w.mirrored == 0
+
+
+def test_the_quarter_and_slow_people_differ_from_default_only_where_documented() -> None:
+    d, q, s = WalkerParams(), PERSONS["quarter"], PERSONS["slow"]
+    assert (q.rotate_min_deg, q.rotate_max_deg) == (80.0, 100.0)
+    assert replace(q, rotate_min_deg=d.rotate_min_deg, rotate_max_deg=d.rotate_max_deg) == d
+    assert (s.reaction_min_s, s.reaction_max_s) == (1.2, 2.0)
+    assert (s.speed_min_mps, s.speed_max_mps) == (0.3, 0.8)
+    assert replace(s, reaction_min_s=0.5, reaction_max_s=1.5, speed_min_mps=0.4, speed_max_mps=1.0) == d
+
+
+def test_a_quarter_person_turns_a_quarter_for_rotate_and_waits() -> None:
+    w = walker(replace(PERSONS["quarter"], wobble_deg=0.0, reaction_jitter_s=0.0), seed=2)
+    w.hear(Say(0.0, "rotate_right", "Rotate right."))
+    run(w, 0.0, 4.5)
+    assert 80.0 <= w.bearing_deg <= 100.0
+    assert w.mode == "waiting" and w.walked_m == 0.0
+
+
+def test_every_preset_is_a_choice_of_the_config_key_and_the_cli() -> None:
+    from uwbnav.daemon.config import SCHEMA
+
+    key = next(k for k in SCHEMA["sim"] if k.name == "person")
+    assert tuple(key.choices) == PERSON_NAMES

@@ -55,7 +55,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--person",
         default="default",
         metavar="NAME",
-        help="who walks: a person preset (default, stress; docs/simulation.md 'People')",
+        help="who walks: a person preset (default, stress, quarter, slow; docs/simulation.md 'People')",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=run)

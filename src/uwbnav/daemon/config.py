@@ -149,7 +149,7 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         _k("speed", "float", 1.0, "×", "simulated time per real second: 1 = real time, like the helmet", min=0.1, max=100.0),
         _k("pause_s", "float", 3.0, "s", "buttons sim: wait between arriving and choosing the next destination", min=0.0, max=600.0),
         _k("trips", "int", 0, "", "buttons sim: stop starting trips after this many; 0 = until stopped", min=0, max=1_000_000),
-        _k("person", "str", "default", "", "who walks: a simulated person preset (docs/simulation.md \"People\")", choices=("default", "stress")),
+        _k("person", "str", "default", "", "who walks: a simulated person preset (docs/simulation.md \"People\")", choices=("default", "stress", "quarter", "slow")),
     ),
 }
 # fmt: on

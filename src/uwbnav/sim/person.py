@@ -14,6 +14,11 @@ source is listed in docs/simulation.md ("People").
   "stop" (or the chime that ends a turn) reacted to 40 % faster than a left/right choice;
   0.2–0.5 s to come to a halt; 3 % of prompts not taken in; 2 % of left/right prompts carried
   out the wrong way round; 0.3–1.2 m/s.
+* ``quarter``: the default person, except that "rotate" is a quarter turn (80–100°, a fixed amount
+  of their own, as orientation-and-mobility training teaches quarter and half turns), so a turn
+  on the spot can be stopped by the chime only when it is shorter than that.
+* ``slow``: the default person reacting late (a personal delay of 1.2–2.0 s) and walking slowly
+  (0.3–0.8 m/s): reaction times rise with age, and older walkers are slower.
 """
 
 from __future__ import annotations
@@ -44,6 +49,10 @@ PERSONS: dict[str, WalkerParams] = {
         stop_max_s=0.5,
         miss_p=0.03,
         mirror_p=0.02,
+    ),
+    "quarter": replace(WalkerParams(), rotate_min_deg=80.0, rotate_max_deg=100.0),
+    "slow": replace(
+        WalkerParams(), reaction_min_s=1.2, reaction_max_s=2.0, speed_min_mps=0.3, speed_max_mps=0.8
     ),
 }
 

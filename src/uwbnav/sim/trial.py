@@ -113,6 +113,8 @@ class TrialResult:
     statuses: list[Status] = field(default_factory=list)
     map_changed_t: float | None = None
     collision_xy: tuple[float, float] | None = None
+    #: the installation's calibration was made (False: not asked for, or refused by the product)
+    calibrated: bool = False
     counters: dict[str, int] = field(default_factory=dict)
     world: Occupancy | None = None  # the true room
     map_occ: Occupancy | None = None  # what the daemon's map said at the start
@@ -291,10 +293,12 @@ def run_trial(spec: TrialSpec, *, timeout_s: float | None = None) -> TrialResult
             arrival_radius_m,
             limit_s=timeout_s if timeout_s is not None else trip_timeout_s(optimal_m),
         )
+        installed = False
         if spec.calibrated:
             nav.positioner.calibration = _install_calibration(
                 world, nav.navmap, params.tag_height_m, rng_survey
             )
+            installed = nav.positioner.calibration is not None
         if getattr(cfg.uwb, "anchor_select", "bridge") == "map":  # the bridge option (docs/positioning.md)
             world.anchor_request = lambda: nav.positioner.preferred_anchors()
         change: _MapChangePlan | None = None
@@ -315,11 +319,19 @@ def run_trial(spec: TrialSpec, *, timeout_s: float | None = None) -> TrialResult
             )
         result = _run(spec, nav, world, trip, change)
         result.map_occ = map_occ
+        result.calibrated = installed
         return result
 
 
 def _install_calibration(world: SimWorld, navmap: Any, tag_height_m: float, rng: np.random.Generator) -> Any:
-    """The installer's survey (sim/install.py) at a point that sees every anchor."""
+    """The installer's survey (sim/install.py) at a point that sees every anchor.
+
+    ``None`` when ``uwbnav calibrate`` refuses the survey (its plausibility checks: offsets that
+    contradict each other, an anchor with too few ranges): the installation then runs
+    uncalibrated, as a real one does until the installer sorts it out, and the trip says so
+    (:attr:`TrialResult.calibrated`) instead of ending the whole batch.
+    """
+    from uwbnav.errors import CalibrationError
     from uwbnav.sim.install import survey_calibration, survey_point
 
     xs = [a.x_m for a in world.anchors]
@@ -328,7 +340,10 @@ def _install_calibration(world: SimWorld, navmap: Any, tag_height_m: float, rng:
     cands = [centre, *((float(d.x_m), float(d.y_m)) for d in navmap.destinations)]
     cands = [c for c in cands if world.occupancy.clearance_m(*c) >= 0.5] or cands
     at = survey_point(world.radio, cands, tag_height_m)
-    return survey_calibration(world.radio, at, tag_height_m, rng)
+    try:
+        return survey_calibration(world.radio, at, tag_height_m, rng)
+    except CalibrationError:
+        return None
 
 
 @dataclass

@@ -10,6 +10,12 @@ REACTION_WINDOW_S = 3.0
 #: a turn on the spot teaches a turning rate only when it lasted and turned this much
 MIN_TURN_S = 0.3
 MIN_TURN_DEG = 20.0
+#: a turn on the spot that came to rest this far short of where its chime was timed to end it
+#: was stopped by the person (their own amount ran out), not by the chime: its end says nothing
+#: of their reaction. A chime-ended turn lands within ~18° (sd) of its target; taken as a
+#: reaction, such an early stop read the default person's simple delay as half their choice
+#: delay, so later chimes came late and turns landed 20-40° past
+SHORT_OF_TARGET_DEG = 30.0
 
 
 def watch_chime_reaction(c: GuideContext, t: float) -> None:
@@ -33,12 +39,15 @@ def watch_chime_reaction(c: GuideContext, t: float) -> None:
     if rate < p.stopped_dps:
         st.chime_heard = None
         t_stop = t - p.stop_window_s / 2.0
-        c.reaction.on_simple_reaction(t_stop - heard, choice_s)
-        if st.chime_turn is not None and c.motion.heading is not None:
-            t0, h0 = st.chime_turn
-            turned = sign * wrap180(c.motion.heading - h0)
-            if t_stop - t0 > MIN_TURN_S and turned > MIN_TURN_DEG:
-                c.reaction.on_rotation(turned / (t_stop - t0))  # people turn at a steady rate
+        if st.chime_turn is None or c.motion.heading is None:
+            c.reaction.on_simple_reaction(t_stop - heard, choice_s)
+            return
+        t0, h0, asked = st.chime_turn
+        turned = sign * wrap180(c.motion.heading - h0)
+        if turned >= asked - SHORT_OF_TARGET_DEG:
+            c.reaction.on_simple_reaction(t_stop - heard, choice_s)
+        if t_stop - t0 > MIN_TURN_S and turned > MIN_TURN_DEG:
+            c.reaction.on_rotation(turned / (t_stop - t0))  # people turn at a steady rate
 
 
 def still_for(c: GuideContext, t: float) -> float:

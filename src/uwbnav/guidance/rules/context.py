@@ -66,7 +66,7 @@ class Steering:
     # (heard, sign, choice delay) of the chime that ended a turn: for learning the simple delay
     chime_heard: tuple[float, int, float] | None = None
     dir_heard_t: float = NEG_INF  # when the last direction prompt is (was) heard
-    chime_turn: tuple[float, float] | None = None  # (start t, start heading) of that turn
+    chime_turn: tuple[float, float, float] | None = None  # (start t, start heading, asked deg) of that turn
     still_t: float | None = None  # the heading has not moved since
     # (route, map probe, rounded pose, bearing): the standing user's far way, computed once
     far_cache: tuple[RouteGeometry, ClearanceProbe, tuple[float, float, float], float] | None = None

@@ -56,7 +56,7 @@ def step(c: GuideContext, t: float, out: list[Out]) -> None:
         heard = c.voice.heard_at(s)
         if w.delay_s is not None and w.started_t is not None:
             st.chime_heard = (heard, w.sign, w.delay_s)
-            st.chime_turn = (w.started_t, w.start_deg)
+            st.chime_turn = (w.started_t, w.start_deg, w.total_deg)
         c.to_orient()
         st.quiet_until = heard + c.reaction.simple_delay_s + p.halt_settle_s
         return
