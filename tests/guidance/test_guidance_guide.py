@@ -375,3 +375,23 @@ def test_a_stop_acted_on_is_said_once():
     w.run(1.0, lambda t: (0.0, y + 0.3 * min(1.0, t - w.t)), 0.0)  # a short halt
     w.run(3.0, (0.0, y + 0.3), 0.0)
     assert [s.command for s in w.says()].count("stop") == 1, w.log
+
+
+def _box(half_width_m: float, far_wall_y_m: float):
+    """Clearance inside a box from y = -0.8 to ``far_wall_y_m``, ``half_width_m`` either side of x = 0."""
+
+    def clearance(x, y):
+        return max(0.0, min(half_width_m - abs(x), far_wall_y_m - y, y + 0.8))
+
+    return clearance
+
+
+def test_a_standing_user_facing_the_only_way_is_sent_off_on_a_relaxed_walk_not_turned_round():
+    # a dead-end box 1.6 m wide, facing the route's way: no heading within the search is clear
+    # for the full walk off, so turning away and back cannot find one either; the walk off is
+    # relaxed at once (the look-ahead still guards the walk) instead of after two wasted turns
+    _, out = start(heading=0.0, clearance=_box(0.8, 2.4))
+    assert says(out) == ["go_straight"]
+    # with less room than even the most relaxed walk off, nobody is sent into the wall
+    _, out = start(heading=0.0, clearance=_box(0.8, 1.2))
+    assert "go_straight" not in says(out)

@@ -71,7 +71,7 @@ def test_the_live_sim_starts_where_a_batch_trip_of_its_seed_starts(seed):
 
 
 def test_a_batch_trip_times_out_by_the_rule():
-    r = run_trial(TrialSpec(9, LAB))  # a trip of the default person that does not arrive in time
+    r = run_trial(TrialSpec(16, LAB))  # a trip of the default person that does not arrive in time
     assert r.outcome == "timeout"
     assert trip_timeout_s(r.optimal_m) < r.time_s <= trip_timeout_s(r.optimal_m) + STEP_S + 1e-9
 

@@ -385,7 +385,7 @@ class GuidanceParams:
         "prompts",
         1,
         20,
-        "every this many standing prompts without setting off, the walk-off check settles for a little less room (never less than the safety check keeps).",
+        "every this many standing prompts without setting off, the walk-off check settles for a little less room (never less than the safety check keeps); at once when no way within search_deg is clear at the present level.",
     )
     setoff_grace_s: float = tunable(
         2.0,

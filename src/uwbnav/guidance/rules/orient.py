@@ -52,6 +52,12 @@ def step(c: GuideContext, t: float, out: list[Out]) -> None:
         margin_deg=p.turn_error_deg,
     )
     if way is None:
+        # nothing within the search is clear at this level of relaxation, so turning cannot
+        # find a way that the next tries would not also miss: relax now instead of after them
+        if st.orient_tries < 2 * p.relax_every:
+            st.orient_tries = (st.orient_tries // p.relax_every + 1) * p.relax_every
+            step(c, t, out)
+            return
         way = route_way
     dev = deviation_deg(way, h)
     sign = 1 if dev > 0 else -1
