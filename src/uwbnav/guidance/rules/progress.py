@@ -71,9 +71,15 @@ def arrival_due(c: GuideContext, t: float) -> bool:
         return False
     gx, gy = g.goal
     near = math.hypot(gx - m.pos[0], gy - m.pos[1]) <= p.arrival_radius_m
-    if m.walking and m.heading is not None and c.state != TripState.HALT:
-        # walking: where they will stop counts, not where they are
-        d = min(m.speed_mps, p.arrival_speed_cap_mps) * arrival_lead_s(c, t)
+    if (m.walking or m.maybe_walking) and m.heading is not None and c.state != TripState.HALT:
+        # walking, or perhaps (a walk not yet above the fixes' scatter: one in eight arrivals
+        # in simulated trips, and taken for standing they walked on past the goal): where
+        # they will stop counts, not where they are. The speed is noisy (a single reading of
+        # 1.6 m/s for a 1 m/s walker called arrival 2.6 m short); their learnt pace bounds it
+        v = min(m.speed_mps, p.arrival_speed_cap_mps)
+        if c.reaction.speed_learnt:
+            v = min(v, c.reaction.speed_mps)
+        d = v * arrival_lead_s(c, t)
         ux, uy = heading_vector(m.heading)
         stop_at = (m.pos[0] + ux * d, m.pos[1] + uy * d)
         need = c.probe.need_m(m.pos, p.body_radius_m)
