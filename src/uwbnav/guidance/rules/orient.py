@@ -14,7 +14,7 @@ from uwbnav.frames import deviation_deg, wrap360
 from uwbnav.guidance.clearance_probe import SEARCH_STEP_DEG
 from uwbnav.guidance.deviation import ROTATE_LEFT, ROTATE_RIGHT, SLIGHT_LEFT, SLIGHT_RIGHT
 from uwbnav.guidance.rules.context import GuideContext, Out
-from uwbnav.guidance.rules.pacing import least_rotation_deg, walk_off_m
+from uwbnav.guidance.rules.pacing import MOST_RELAXED, least_rotation_deg, relax_level, walk_off_m
 from uwbnav.guidance.rules.prompts import nudge, send_off, turn_prompt
 from uwbnav.guidance.rules.ways import fan_clear, far_way, go_need_m, safe_bearing
 from uwbnav.guidance.trip_state import TripState
@@ -54,8 +54,9 @@ def step(c: GuideContext, t: float, out: list[Out]) -> None:
     if way is None:
         # nothing within the search is clear at this level of relaxation, so turning cannot
         # find a way that the next tries would not also miss: relax now instead of after them
-        if st.orient_tries < 2 * p.relax_every:
-            st.orient_tries = (st.orient_tries // p.relax_every + 1) * p.relax_every
+        level = relax_level(c)
+        if level < MOST_RELAXED:
+            st.orient_tries = (level + 1) * p.relax_every
             step(c, t, out)
             return
         way = route_way

@@ -58,6 +58,15 @@ def _stop_s(c: GuideContext) -> float:
     return c.voice.length_s("stop", tone=STOP_TONE) + safe_simple_delay_s(c) + c.p.halt_time_s
 
 
+#: how many times the walk off may settle for less room (its tables below have this many steps)
+MOST_RELAXED = 2
+
+
+def relax_level(c: GuideContext) -> int:
+    """How far the walk off has settled for less room: a step every ``relax_every`` looks without a way."""
+    return min(c.steer.orient_tries // c.p.relax_every, MOST_RELAXED)
+
+
 def walk_off_m(c: GuideContext) -> float:
     """A standing user sent off must have this much clear walk: until a "Stop." could land.
 
@@ -66,7 +75,7 @@ def walk_off_m(c: GuideContext) -> float:
     turned a quarter of the lab trips into timeouts in tight spots: 73 % -> 46 %, seed 1.)
     """
     p = c.p
-    relax = (1.0, 0.85, 0.7)[min(c.steer.orient_tries // p.relax_every, 2)]
+    relax = (1.0, 0.85, 0.7)[relax_level(c)]
     full = pace_mps(c) * (_stop_s(c) + p.walk_off_s)
     return max(p.go_min_m, relax * full)
 

@@ -7,7 +7,7 @@ import math
 from uwbnav.frames import bearing_deg
 from uwbnav.guidance.clearance_probe import SEARCH_STEP_DEG
 from uwbnav.guidance.rules.context import GuideContext
-from uwbnav.guidance.rules.pacing import pace_mps
+from uwbnav.guidance.rules.pacing import pace_mps, relax_level
 
 
 def pursuit(c: GuideContext, pos: tuple[float, float], s_m: float) -> float:
@@ -66,8 +66,7 @@ def safe_bearing(c: GuideContext, pos: tuple[float, float], desired: float) -> f
 def go_need_m(c: GuideContext, pos: tuple[float, float]) -> float:
     """Room the walk off must keep; after repeated tries without a way, a little less."""
     p = c.p
-    relax = min(c.steer.orient_tries // p.relax_every, 2)
-    want = p.body_radius_m + p.safety_buffer_m * (1.0, 0.5, 0.2)[relax]
+    want = p.body_radius_m + p.safety_buffer_m * (1.0, 0.5, 0.2)[relax_level(c)]
     return c.probe.need_m(pos, want)
 
 
