@@ -134,3 +134,6 @@ def test_every_preset_is_a_choice_of_the_config_key_and_the_cli() -> None:
 
     key = next(k for k in SCHEMA["sim"] if k.name == "person")
     assert tuple(key.choices) == PERSON_NAMES
+    from uwbnav.cli.simulate import _person_choices
+
+    assert _person_choices() == PERSON_NAMES

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from uwbnav.cli import checks
 from uwbnav.cli.maps import MAP_HELP, resolve_map
+from uwbnav.daemon.config import SCHEMA
 from uwbnav.errors import ConfigError
 
 #: Trials in one batch: each is a whole simulated trip (~0.2 s of CPU) and keeps its result,
@@ -18,6 +19,13 @@ MAX_TRIALS = 100_000
 MAX_WORKERS = 64
 #: PNGs drawn besides failures (0: failures only).
 MAX_PLOT_COUNT = 1000
+
+
+def _person_choices() -> tuple[str, ...]:
+    """The presets ``[sim] person`` accepts (the config schema's list, which the presets' own test
+    holds equal to ``uwbnav.sim.person.PERSON_NAMES``; importing the simulator here would load it
+    at every command's start)."""
+    return tuple(next(k for k in SCHEMA["sim"] if k.name == "person").choices or ())
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -55,7 +63,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--person",
         default="default",
         metavar="NAME",
-        help="who walks: a person preset (default, stress, quarter, slow; docs/simulation.md 'People')",
+        help=f"who walks: a person preset ({', '.join(_person_choices())}; docs/simulation.md 'People')",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=run)
