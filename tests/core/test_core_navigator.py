@@ -252,3 +252,24 @@ def test_the_snapshot_says_whether_the_helmet_feels_the_wearer_stand_or_walk():
     assert nav.snapshot()["gait"] == "standing"
     nav.positioner = Positioner()  # stand-ins without a detector
     assert nav.snapshot()["gait"] is None
+
+
+def test_what_the_guide_says_after_arrival_still_reaches_the_speaker():
+    # the guide's watch after "arrived" (someone walking on toward something) speaks while
+    # the navigator is in its "arrived" state, not only while navigating
+    nav = make()
+
+    def on_fix(fix):
+        if fix.x_m == 2.0:
+            return [Say(fix.t, "arrived", "Arrived", Priority.ARRIVAL)]
+        if fix.x_m == 4.0:
+            return [Say(fix.t, "stop", "Stop.", Priority.SAFETY)]
+        return []
+
+    nav.guide.on_fix = on_fix
+    nav.feed(Range(1.0, "A1", 2.0))
+    nav.navigate_to(1.1, "door")
+    nav.feed(Range(2.0, "A1", 2.0))
+    assert nav.state == "arrived"
+    out = nav.feed(Range(4.0, "A1", 2.0))
+    assert [o.command for o in out if isinstance(o, Say)] == ["stop"]

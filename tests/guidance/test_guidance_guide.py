@@ -16,6 +16,7 @@ from uwbnav.frames import wrap360
 from uwbnav.guidance import Catalog, GuidanceParams, Guide, ReplanRequest
 from uwbnav.guidance.rules.ways import far_way
 from uwbnav.guidance.trip_state import TripState
+from uwbnav.guidance.voice import ARRIVAL_TONE, STOP_TONE
 from uwbnav.records import Fix, Priority, Route, Say
 
 CAT = Catalog.load()
@@ -250,6 +251,61 @@ def test_arrival_is_an_earcon_at_once_then_the_words_and_needs_several_fixes():
     y_said = min(2.3, 0.8 * max(0.0, arrived[0].t - 1.5))
     assert 1.0 <= y_said <= 2.3
     assert g.state == "arrived"
+
+
+def _walk_past_the_goal(wall_y: float, *, stops: bool, params=P):
+    """A 3 m trip north at 0.8 m/s with a wall across at ``wall_y``.
+
+    ``stops``: the walker stops 1 s after the arrival earcon is heard, else walks on to the wall.
+    """
+    route = Route(t=0.0, goal="d", waypoints=((0.0, 0.0), (0.0, 3.0)), length_m=3.0)
+    g, _ = start(route=route, heading=0.0, params=params, clearance=lambda x, y: max(0.0, wall_y - y))
+    stop_t = [math.inf]
+
+    def pos(t):
+        return (0.0, min(wall_y - 0.1, 0.8 * max(0.0, min(t, stop_t[0]) - 1.5)))
+
+    w = Walk(g)
+    for _ in range(240):
+        w.run(0.05, pos, 0.0)
+        earcon = next((s for s in w.says() if s.tone == ARRIVAL_TONE), None)
+        if stops and earcon is not None and stop_t[0] == math.inf:
+            stop_t[0] = earcon.t + 0.2 + 1.0
+    return g, w, pos
+
+
+def test_someone_who_walks_on_after_arrived_toward_a_wall_hears_the_alert():
+    # "arrived" missed (a cough, a noisy corridor): nothing else would stop them before the wall
+    g, w, pos = _walk_past_the_goal(6.0, stops=False)
+    said = w.says()
+    arrived = next(s for s in said if s.command == "arrived")
+    assert not [s for s in said if s.command == "stop" and s.t < arrived.t]
+    alerts = [s for s in said if s.command == "stop" and s.t > arrived.t]
+    assert alerts, [(s.t, s.command) for s in said]
+    first = alerts[0]
+    assert first.tone == STOP_TONE and first.priority == Priority.SAFETY
+    # not while they could still be stopping on the earcon; in time to stop before the wall
+    assert first.t >= arrived.t + 0.2 + 0.5
+    assert pos(first.t)[1] + 0.8 * (0.35 + 1.6 + P.halt_time_s) < 6.0 - P.body_radius_m
+    assert g.state == "arrived"  # the trip stays over: only the alert is said
+
+
+def test_no_alert_after_arrived_for_someone_who_stopped_on_it_by_a_wall():
+    # the goal by the window: they stop on the earcon a short way from it and stand there
+    g, w, pos = _walk_past_the_goal(3.4, stops=True)
+    said = w.says()
+    arrived = next(s for s in said if s.command == "arrived")
+    assert 3.4 - pos(w.t)[1] < 1.5  # they stand near the wall
+    assert [s.command for s in said if s.t >= arrived.t] == ["arrived", "arrived"]
+    assert g.context.trip.arrived_heard_t is None  # seen standing: the watch is over
+
+
+def test_the_watch_after_arrival_can_be_turned_off():
+    from dataclasses import replace
+
+    _, w, _ = _walk_past_the_goal(6.0, stops=False, params=replace(P, arrived_watch_s=0.0))
+    arrived = next(s for s in w.says() if s.command == "arrived")
+    assert not [s for s in w.says() if s.command == "stop" and s.t > arrived.t]
 
 
 def test_no_direction_prompt_for_a_standing_user_whose_arrival_is_being_confirmed():

@@ -41,6 +41,9 @@ MAX_CATCHUP_INSTANTS = 600
 ANCHOR_MISSING_S = 3.0
 #: No heading record for this long: the IMU is reported lost.
 HEADING_STALE_S = 2.0
+#: States in which what the guide says reaches the speaker: a trip, and the watch after its
+#: arrival (someone who walks on toward something still hears the alert).
+_GUIDED = ("navigating", "arrived")
 
 
 def _mirrored(method: Any) -> Any:
@@ -233,7 +236,7 @@ class Navigator:
         if self._pending is not None and fix.valid:
             pending, self._pending = self._pending, None
             out.extend(self._start_trip(fix.t, pending.destination))
-        elif self.state == "navigating":
+        elif self.state in _GUIDED:
             out.extend(self._handle_guide(guide_out, fix.t))
         return out
 
@@ -258,7 +261,7 @@ class Navigator:
                 Status(h.t, "imu_calib", "ok" if min(h.calib) >= 2 else "degraded", str(list(h.calib)))
             )
         guide_out = self.guide.on_heading(h.t, self.bearing_deg)
-        if self.state == "navigating":
+        if self.state in _GUIDED:
             out.extend(self._handle_guide(guide_out, h.t))
         return out
 
@@ -278,7 +281,7 @@ class Navigator:
         if self.last_heading is not None and not self._imu_lost and t - self.last_heading.t > HEADING_STALE_S:
             self._imu_lost = True
             out.append(Status(t, "imu", "lost", f"no heading for {t - self.last_heading.t:.1f} s"))
-        if self.state == "navigating":
+        if self.state in _GUIDED:
             out.extend(self._handle_guide(self.guide.tick(t), t))
         return self._note(out)
 

@@ -39,6 +39,7 @@ from uwbnav.guidance.params import GuidanceParams
 from uwbnav.guidance.reaction import ReactionEstimator
 from uwbnav.guidance.route_geometry import RouteGeometry
 from uwbnav.guidance.rules import halt, orient, turn, walk
+from uwbnav.guidance.rules.after_arrival import watch_after_arrival
 from uwbnav.guidance.rules.chime_learning import watch_chime_reaction
 from uwbnav.guidance.rules.context import GuideContext, Out, TripProgress
 from uwbnav.guidance.rules.health import check_health
@@ -248,6 +249,7 @@ class Guide:
             # slow steps of turns, reads closer to the true one but costs the stops' margin:
             # stress batch 52 -> 39 %, seed 1.)
             c.reaction.on_speed(t, c.motion.speed_mps)
+        watch_after_arrival(c, t, out)
         if not c.active:
             return out
         check_health(c, t, out)
@@ -265,6 +267,7 @@ class Guide:
         c.motion.on_heading(t, bearing_deg)
         c.reaction.on_heading(t, wrap360(bearing_deg))
         watch_chime_reaction(c, t)
+        watch_after_arrival(c, t, out)
         if c.active:
             check_health(c, t, out)
             self._evaluate(t, out)
@@ -274,6 +277,7 @@ class Guide:
         """Time passes: staleness (position/direction lost), repeats, re-route retries."""
         c = self._c
         out: list[Out] = []
+        watch_after_arrival(c, t, out)
         if c.active:
             check_health(c, t, out)
             if c.state.navigating and c.trip.replan_t is not None and c.motion.pos is not None:

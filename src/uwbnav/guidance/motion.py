@@ -184,12 +184,15 @@ class Motion:
         if self.speed_mps < WALKING_MPS or len(self._hist) < 2:
             return False
         (_, x0, y0), (_, x1, y1) = self._hist[0], self._hist[-1]
-        moved = math.hypot(x1 - x0, y1 - y0)
-        if moved < max(MOVED_M, SCATTER_SIGMAS * self.error_m):
+        if not self.beyond_scatter((x0, y0), (x1, y1)):
             return False
         if self.heading is None:
             return True
         return abs(wrap180(bearing_deg(x1 - x0, y1 - y0) - self.heading)) <= AHEAD_DEG
+
+    def beyond_scatter(self, a: tuple[float, float], b: tuple[float, float]) -> bool:
+        """Fixes ``a`` and ``b`` are further apart than the fixes scatter by: a real move."""
+        return math.hypot(b[0] - a[0], b[1] - a[1]) >= max(MOVED_M, SCATTER_SIGMAS * self.error_m)
 
     def turning(self) -> bool:
         """The heading moves."""

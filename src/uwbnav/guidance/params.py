@@ -220,6 +220,15 @@ class GuidanceParams:
         20,
         "consecutive valid fixes that must agree before 'arrived' (one noisy fix never ends a trip).",
     )
+    arrived_watch_s: float = tunable(
+        10.0,
+        "s",
+        0.0,
+        60.0,
+        "after 'arrived' is heard, someone still walking (beyond the fixes' scatter) toward something "
+        "hears the alert for this long: one who missed the arrival walks on into what lies beyond the "
+        "goal. It ends once they are seen standing; 0 turns it off.",
+    )
     pass_radius_m: float = tunable(
         0.5, "m", 0.05, 3.0, "standing this close to a waypoint passes it: the next leg is the one to follow."
     )

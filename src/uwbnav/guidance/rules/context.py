@@ -52,6 +52,9 @@ class TripProgress:
     corners_done: set[int] = field(default_factory=set)  # waypoints whose turn was said
     lost_reason: str | None = None  # "position" | "heading" while LOST
     lost_said_t: float = NEG_INF
+    arrived_heard_t: float | None = None  # the arrival earcon heard; the walk on is watched
+    watch_alert_heard_t: float | None = None  # the alert after arrival heard
+    watch_from: tuple[float, float] | None = None  # where they should have stood by then
 
 
 @dataclass

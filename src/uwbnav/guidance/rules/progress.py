@@ -6,6 +6,7 @@ import math
 
 from uwbnav.frames import heading_vector
 from uwbnav.guidance.actions import ReplanRequest
+from uwbnav.guidance.rules.after_arrival import start_watch
 from uwbnav.guidance.rules.context import GuideContext, Out
 from uwbnav.guidance.rules.pacing import arrival_lead_s
 from uwbnav.guidance.trip_state import TripState
@@ -31,7 +32,8 @@ def track_progress(c: GuideContext, t: float, out: list[Out]) -> None:
         c.reset_steering()
         tr.pending_info = None
         # the arrival earcon at once (a walker stops on it, a reaction after it), then the words
-        c.voice.say(t, "arrived", out, tone=ARRIVAL_TONE, destination=tr.dest)
+        earcon = c.voice.say(t, "arrived", out, tone=ARRIVAL_TONE, destination=tr.dest)
+        start_watch(c, c.voice.heard_at(earcon))
         c.voice.say(t, "arrived", out, priority=Priority.INFO, destination=tr.dest)
         return
     if g.distance_to_path(pos) > p.off_route_m:
