@@ -17,7 +17,7 @@ LAB = REPO / "maps" / "lab" / "lab.yaml"
 
 
 def test_the_forms_of_a_map_name(tmp_path, monkeypatch):
-    assert bundled_map_names() == ["clinic", "lab"]
+    assert bundled_map_names() == ["clinic", "lab", "office"]
     assert resolve_map("lab") == LAB == bundled_map("lab")
     assert resolve_map(REPO / "maps" / "lab") == LAB  # a folder holding one
     assert resolve_map(str(REPO / "maps" / "lab") + "/") == LAB

@@ -13,7 +13,7 @@ from uwbnav.planning.floorgen import generate_floor
 from uwbnav.planning.layout import KEEP_CLEAR_M, _rect_point_dist
 
 
-@pytest.mark.parametrize("name", ["lab", "clinic"])
+@pytest.mark.parametrize("name", ["lab", "clinic", "office"])
 def test_planning_bundled_map_files_match_their_layout(repo_root, name):
     layout = Layout.load(repo_root / "maps" / name / "layout.yaml")
     nav = load_map(repo_root / "maps" / name / f"{name}.yaml")
@@ -32,6 +32,19 @@ def test_planning_lab_is_the_paper_room(repo_root):
     assert {"table", "chair", "cabinet"} <= kinds
     assert len(nav.destinations) >= 4
     assert {(a.x_m, a.y_m) for a in nav.anchors} == {(0.0, 0.0), (7.5, 0.0), (7.5, 7.5), (0.0, 7.5)}
+
+
+def test_planning_office_every_destination_reaches_every_other(repo_root):
+    # the building guidance was not tuned on: its meeting room's 1.0 m door and the aisles
+    # between the desk rows must pass a body, every way round
+    nav = load_map(repo_root / "maps" / "office" / "office.yaml")
+    rp = RoutePlanner(nav)
+    places = [(d.x_m, d.y_m) for d in nav.destinations]
+    assert len(places) >= 5 and len(nav.anchors) == 6
+    for a in places:
+        for b in places:
+            if a != b:
+                assert rp.plan(a, b).reachable, (a, b)
 
 
 def test_planning_clinic_is_a_big_floor(repo_root):

@@ -238,8 +238,10 @@ def run(quick: bool = False) -> dict[str, Any]:
     """All figures, keyed ``<recording>.<method>.<figure>``, plus ``sim.<map>`` fix quality.
 
     ``sim.<map>.trips``: whole simulated trips (guidance included); ``sim.<map>.walks``:
-    scripted walks (positioning alone) with the time per range update.
+    scripted walks (positioning alone) with the time per range update; every bundled map.
     """
+    from uwbnav.planning.mapfile import bundled_map_names
+
     root = data_root()
     folders = sorted(
         p for p in root.iterdir() if (p / "ranges.jsonl").is_file() and (p / "truth.jsonl").is_file()
@@ -265,6 +267,6 @@ def run(quick: bool = False) -> dict[str, Any]:
             "trips": sim_fix_quality(m, 2 if quick else SIM_TRIPS),
             "walks": sim_walks(m, 2 if quick else SIM_WALKS),
         }
-        for m in ("lab", "clinic")
+        for m in bundled_map_names()
     }
     return out

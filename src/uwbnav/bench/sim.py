@@ -1,6 +1,6 @@
 """``uwbnav bench sim``: a short simulated batch per scenario, and the Table II reproduction.
 
-Figures per map (lab, clinic), scenario and person preset: success rate, collisions, timeouts,
+Figures per bundled map (lab, clinic, office), scenario and person preset: success rate, collisions, timeouts,
 path ratio, prompts per metre walked, "Stop."s per trip, trip time over the person's own
 walking time of the optimal path, mean trip time; wall time per
 trial (the target: a 200-trial batch in under 5 minutes on a 2-core machine); per map, the
@@ -17,6 +17,7 @@ from typing import Any
 def run(quick: bool = False) -> dict[str, Any]:
     """Run the benchmark; ``quick`` shrinks the batches for a smoke run."""
     from uwbnav.planning import load_map
+    from uwbnav.planning.mapfile import bundled_map_names
     from uwbnav.sim.batch import default_workers, run_batch
     from uwbnav.sim.fix_quality import BATCH_FIGURES, fix_quality
     from uwbnav.sim.person import PERSON_NAMES
@@ -27,7 +28,7 @@ def run(quick: bool = False) -> dict[str, Any]:
     trials = 4 if quick else 20
     out: dict[str, Any] = {"trials_per_scenario": trials, "workers": default_workers()}
     # every bundled map and every person preset, speech taking its time (the figures of issue 12)
-    cells = [(m, sc) for m in ("lab", "clinic") for sc in ("static", "rearranged")]
+    cells = [(m, sc) for m in bundled_map_names() for sc in ("static", "rearranged")]
     trips_of_map: dict[str, list[Any]] = {}
     for m, scenario in cells:
         for who in PERSON_NAMES:

@@ -2,7 +2,7 @@
 
 A map is given as any of:
 
-* a bundled map's name: ``lab``, ``clinic`` (``maps/<name>/``);
+* a bundled map's name: ``lab``, ``clinic``, ``office`` (``maps/<name>/``);
 * a map file: a ROS map_server ``.yaml``, a ``.txt`` grid or a ``layout.yaml``;
 * a folder holding one: ``maps/lab`` (its ``lab.yaml``, see :func:`~uwbnav.planning.mapfile.map_in_folder`).
 
@@ -17,7 +17,9 @@ from pathlib import Path
 from uwbnav.errors import MapError
 
 #: What ``--help`` says a map argument accepts.
-MAP_HELP = "a bundled map name (lab, clinic), a map YAML, .txt grid or layout.yaml, or a folder holding one"
+MAP_HELP = (
+    "a bundled map name (lab, clinic, office), a map YAML, .txt grid or layout.yaml, or a folder holding one"
+)
 
 
 def resolve_map(text: str | Path, option: str = "--map") -> Path:
