@@ -72,3 +72,24 @@ def test_calibrate_refuses_offsets_that_contradict_each_other_with_the_numbers()
     ranges = [r for k in range(20) for r in epoch(SQUARE, 0.1 * k, 2.0, 3.0, H, extra=bad)]
     with pytest.raises(CalibrationError, match=r"contradict each other \(A1 \+0.00, A2 \+0.90"):
         calibrate(SQUARE, ranges, (2.0, 3.0, H))
+
+
+def test_calibrate_accepts_anchors_whose_residues_spread_wide_at_the_right_point():
+    # a correct survey of units that differ a lot (0.61 m between the extremes) is not refused:
+    # only a wrong point or anchor position is, and a wrong point shows in the geometry
+    wide = {"A1": 0.33, "A2": -0.28, "A3": 0.10, "A4": 0.05}
+    ranges = [r for k in range(20) for r in epoch(SQUARE, 0.1 * k, 2.0, 3.0, H, extra=wide)]
+    cal = calibrate(SQUARE, ranges, (2.0, 3.0, H))
+    assert cal.meta["measured_m"] == pytest.approx(wide, abs=1e-4)
+
+
+def test_calibrate_refuses_a_recording_made_away_from_the_at_point_and_says_where():
+    # recorded at (2.0, 3.0), typed as (2.6, 3.0): the offsets follow the geometry of the shift
+    ranges = [r for k in range(20) for r in epoch(SQUARE, 0.1 * k, 2.0, 3.0, H)]
+    with pytest.raises(
+        CalibrationError,
+        match=r"fit a recording made 0\.[5-7]\d m from it, at about \((1\.9\d|2\.0\d), 3\.\d\d\)",
+    ):
+        calibrate(SQUARE, ranges, (2.6, 3.0, H))
+    # a small slip of the tape measure is within what per-anchor residues look like
+    assert calibrate(SQUARE, ranges, (2.2, 3.0, H)).meta["measured_m"]

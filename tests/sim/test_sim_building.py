@@ -87,11 +87,15 @@ def test_bench_positioning_reports_walk_fix_quality_and_update_time():
     assert 0.0 < out["update_ms_median"] < 20.0
 
 
-def test_a_survey_the_product_refuses_leaves_that_trip_uncalibrated_and_the_batch_goes_on():
+def test_a_survey_the_product_refuses_leaves_that_trip_uncalibrated_and_the_batch_goes_on(monkeypatch):
     # trial 41 of batch seed 1 on the clinic: the room's drawn antenna offsets spread 0.70 m over
-    # its 16 anchors, which `uwbnav calibrate` rejects as contradicting each other (limit 0.6 m);
-    # this used to end the whole `uwbnav simulate` batch with that error
+    # its 16 anchors, which `uwbnav calibrate` rejected as contradicting each other while its
+    # limit was 0.6 m (held at that here, so that the survey is refused); this used to end the
+    # whole `uwbnav simulate` batch with that error
+    from uwbnav.positioning import calibration
     from uwbnav.sim.batch import SEED_STRIDE, BatchSummary
+
+    monkeypatch.setattr(calibration, "MAX_SPREAD_M", 0.6)
     from uwbnav.sim.trial import TrialSpec, bundled_map, run_trial
 
     clinic = str(bundled_map("clinic"))
@@ -101,3 +105,12 @@ def test_a_survey_the_product_refuses_leaves_that_trip_uncalibrated_and_the_batc
     assert refused.outcome == "timeout"  # the trip itself ran, on an uncalibrated installation
     summary = BatchSummary("static", 1, [refused, fine], 1.0, person="default", map_name="clinic")
     assert summary.to_dict()["uncalibrated_trips"] == 1
+
+
+def test_a_correct_survey_of_anchors_whose_offsets_spread_wide_is_accepted():
+    # the same room: its offsets (0.70 m apart) are the anchors' own, measured at the right point,
+    # so the installation is calibrated (the geometry says the point is right)
+    from uwbnav.sim.batch import SEED_STRIDE
+    from uwbnav.sim.trial import TrialSpec, bundled_map, run_trial
+
+    assert run_trial(TrialSpec(1 * SEED_STRIDE + 41, str(bundled_map("clinic"))), timeout_s=0.5).calibrated

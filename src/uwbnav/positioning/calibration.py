@@ -46,9 +46,18 @@ MIN_SAMPLES = 10
 MAX_OFFSET_M = 1.0
 
 #: Spread (max − min) of the offsets between anchors beyond which they contradict each other:
-#: units of one batch differ by tens of cm at most, so a larger spread is a wrong point or a
-#: wrong anchor position.
-MAX_SPREAD_M = 0.6
+#: units of one batch differ by tens of cm at most, so a larger spread is a wrong anchor
+#: position. (0.6 m refused correct surveys: six anchors whose residues spread 0.11 m 1σ exceed
+#: it in about one room in a hundred; a wrong --at point is caught by its geometry instead.)
+MAX_SPREAD_M = 0.8
+
+#: A recording at a point other than --at reads long toward the anchors it is really farther
+#: from: the offsets follow the geometry (``g_i · δ`` for the unit vector ``g_i`` from anchor i
+#: to the point). Fitted over four or more anchors, a shift beyond this is a wrong point, not
+#: antenna delay: the old spread rule caught a wrong point only from ~0.47 m in a four-anchor
+#: room, and residues of 0.11 m 1σ reach a fitted 0.5 m only when they are 3σ extremes lined up
+#: with the geometry (a six-anchor office room of the simulator: 0.47 m).
+MAX_POINT_SHIFT_M = 0.5
 
 #: One anchor's offsets at two stops may differ by this much (the pose part is ~5.5 cm 1σ);
 #: more says one of the stops has a wrong point.
@@ -145,6 +154,44 @@ def calibrate(
     return Calibration(cal.offsets_m, {"at": [round(float(x), 4) for x in at], **cal.meta})
 
 
+def _check_point(at: np.ndarray, anchor_xyz: dict[str, np.ndarray], medians: dict[str, float]) -> None:
+    """Refuse a stop whose offsets say the recording was made somewhere else (see ``MAX_POINT_SHIFT_M``).
+
+    Offsets = a common part + ``g_i · δ`` + per-anchor residues, fitted by least squares over
+    the anchors heard; a wrong point when the shift is large and explains most of the offsets'
+    spread. Skipped with fewer than four anchors (nothing left to tell a shift from
+    residues) or where they cannot fix a horizontal shift (all in one line with the point).
+    """
+    ids = [a for a in medians if a in anchor_xyz]
+    if len(ids) < 4:
+        return
+    rows = []
+    for a in ids:
+        d = at - anchor_xyz[a]
+        n = float(np.linalg.norm(d))
+        if n < 1e-6:
+            return
+        rows.append([1.0, d[0] / n, d[1] / n])
+    g = np.array(rows)
+    sv = np.linalg.svd(g[:, 1:], compute_uv=False)
+    if sv.min() < 0.3 * math.sqrt(len(ids) / 2.0):
+        return  # the anchors see the point from one line: a shift across it is not measurable
+    o = np.array([medians[a] for a in ids])
+    sol, *_ = np.linalg.lstsq(g, o, rcond=None)
+    dx, dy = float(sol[1]), float(sol[2])
+    shift = math.hypot(dx, dy)
+    # a shift that leaves most of the offsets' spread unexplained is one anchor off (the spread
+    # rule's case), not the point
+    spread = float(np.sum((o - o.mean()) ** 2))
+    explained = 1.0 - float(np.sum((o - g @ sol) ** 2)) / spread if spread > 0 else 0.0
+    if shift > MAX_POINT_SHIFT_M and explained >= 0.8:
+        raise CalibrationError(
+            f"the ranges at ({at[0]:.2f}, {at[1]:.2f}) fit a recording made {shift:.2f} m from it, at about "
+            f"({at[0] + dx:.2f}, {at[1] + dy:.2f}) (limit {MAX_POINT_SHIFT_M} m): check the --at point and "
+            "the anchor coordinates"
+        )
+
+
 def _poses(headings_deg: Sequence[float]) -> int:
     """How many distinct poses a set of headings covers (sectors of ``POSE_SECTOR_DEG``)."""
     sectors = {int((float(h) % 360.0) // POSE_SECTOR_DEG) for h in headings_deg if math.isfinite(float(h))}
@@ -185,25 +232,30 @@ def calibrate_stops(
 
     :raises CalibrationError: an anchor with fewer than ``MIN_SAMPLES`` usable ranges in all,
         an offset beyond ``MAX_OFFSET_M``, offsets spread more than ``MAX_SPREAD_M`` between
-        anchors, or one anchor's stops disagreeing by more than ``MAX_STOP_DISAGREEMENT_M``;
+        anchors, one anchor's stops disagreeing by more than ``MAX_STOP_DISAGREEMENT_M``, or a
+        stop's offsets fitting a recording made more than ``MAX_POINT_SHIFT_M`` from its point;
         each message gives the numbers.
     """
     pos = {a.id: np.array(a.xyz) for a in anchors}
     per_stop: dict[str, list[tuple[float, int, int]]] = {a.id: [] for a in anchors}  # (median, n, poses)
     count = {a.id: 0 for a in anchors}
     mad: dict[str, list[float]] = {a.id: [] for a in anchors}
+    stop_medians: list[tuple[np.ndarray, dict[str, float]]] = []
     for ranges, xyz, poses in stops:
         at = _point(xyz)
         errs: dict[str, list[float]] = {}
         for r in ranges:
             if r.anchor in pos and r.is_plausible:
                 errs.setdefault(r.anchor, []).append(r.range_m - float(np.linalg.norm(pos[r.anchor] - at)))
+        medians: dict[str, float] = {}
         for a, v in errs.items():
             arr = np.array(v)
             med = float(np.median(arr))
+            medians[a] = med
             per_stop[a].append((med, len(v), max(1, int(poses))))
             count[a] += len(v)
             mad[a].append(float(np.median(np.abs(arr - med))) * 1.4826)
+        stop_medians.append((at, medians))
     short = [f"{k} ({n})" for k, n in count.items() if n < MIN_SAMPLES]
     if short:
         raise CalibrationError(
@@ -228,6 +280,9 @@ def calibrate_stops(
             )
         measured[a.id] = off
         poses_of[a.id] = int(w.sum())
+    # a wrong point first: its offsets follow the geometry, and the message can say where
+    for at, medians in stop_medians:
+        _check_point(at, {a: pos[a] for a in medians}, medians)
     spread = max(measured.values()) - min(measured.values())
     if len(measured) > 1 and spread > MAX_SPREAD_M:
         listing = ", ".join(f"{k} {v:+.2f}" for k, v in measured.items())
