@@ -95,7 +95,11 @@ def arrival_lead_s(c: GuideContext, t: float) -> float:
     """From ``t`` until a walker told "arrived" now stops walking (halting not included).
 
     The earcon waits for a phrase still playing (unless it cuts it), and the stop on it is a
-    simple reaction, as slow as this person's may be.
+    simple reaction: this person's own once measured, a slow one before. (Timed by the slower
+    of it and their choice reaction, people who stop faster than they choose stopped short:
+    simulated stress people, "arrived" too far from the goal 11 -> 6 in 200 office trips and
+    4 -> 1 in 100 clinic trips, no collision more; one who does not stop on it still hears
+    the alert, :mod:`uwbnav.guidance.rules.after_arrival`.)
     """
     heard_in = c.voice.heard_in_s(t, "arrived", tone=ARRIVAL_TONE, destination=c.trip.dest)
-    return heard_in + max(c.reaction.delay_s, safe_simple_delay_s(c))
+    return heard_in + safe_simple_delay_s(c)
