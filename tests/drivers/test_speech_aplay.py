@@ -2,7 +2,10 @@
 
 The stand-in is a shell script that logs "start <file>" and "term <file>" and "plays" for as
 long as the file ``play_s`` next to it says, so a test can hold an utterance and cut it. Its TERM
-trap is installed before it logs "start", so a cut that follows at once is always logged.
+trap is installed before it logs "start", so a cut that follows at once is always logged; it
+reads ``play_s`` before it logs "start", so a test that changes it once it sees the start (for
+the next utterance) cannot shorten this one (under load the read came after the change, and
+the held utterance ended by itself before the cut).
 """
 
 from __future__ import annotations
@@ -23,9 +26,10 @@ PLAYER = """#!/bin/sh
 dir=$(dirname "$0")
 for last; do :; done
 trap 'echo "term $last" >> "$dir/log"; exit 143' TERM
+secs=$(cat "$dir/play_s" 2>/dev/null || echo 0)
 echo "start $last" >> "$dir/log"
 if [ -f "$dir/fail" ]; then echo "aplay: main:831: audio open error: No such device" >&2; exit 1; fi
-sleep "$(cat "$dir/play_s" 2>/dev/null || echo 0)" &
+sleep "$secs" &
 wait $!
 echo "done $last" >> "$dir/log"
 """
