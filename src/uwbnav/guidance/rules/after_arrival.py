@@ -14,7 +14,8 @@ standing: what they do after that is their own business.
 from __future__ import annotations
 
 from uwbnav.guidance.rules.context import GuideContext, Out
-from uwbnav.guidance.rules.pacing import pace_mps, safe_simple_delay_s, stop_dist_m
+from uwbnav.guidance.rules.lookahead import heading_run_m
+from uwbnav.guidance.rules.pacing import safe_simple_delay_s, stop_dist_m
 from uwbnav.guidance.trip_state import TripState
 from uwbnav.guidance.voice import STOP_TONE
 
@@ -52,9 +53,7 @@ def watch_after_arrival(c: GuideContext, t: float, out: list[Out]) -> None:
         return
     if not m.beyond_scatter(tr.watch_from, m.pos):
         return
-    need = c.probe.need_m(m.pos, p.body_radius_m + p.danger_buffer_m)
-    horizon = pace_mps(c) * p.danger_horizon_s
-    if c.probe.run_m(m.pos, m.heading, need, horizon) < stop_dist_m(c):
+    if heading_run_m(c) < stop_dist_m(c):
         s = c.voice.say(t, "stop", out, tone=STOP_TONE)
         tr.watch_alert_heard_t = c.voice.heard_at(s)
         tr.watch_from = None

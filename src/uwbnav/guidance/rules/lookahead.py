@@ -16,6 +16,15 @@ from uwbnav.guidance.rules.ways import pursuit
 from uwbnav.guidance.trip_state import TripState
 
 
+def heading_run_m(c: GuideContext) -> float:
+    """The clear walk along the heading, the body and its danger buffer kept, up to the horizon."""
+    m, p = c.motion, c.p
+    assert m.pos is not None and m.heading is not None
+    horizon = pace_mps(c) * p.danger_horizon_s
+    need = c.probe.need_m(m.pos, p.body_radius_m + p.danger_buffer_m)
+    return c.probe.run_m(m.pos, m.heading, need, horizon)
+
+
 def run_ahead(c: GuideContext, t: float) -> tuple[float, float]:
     """(clear run along the heading, how much of it the route explains) in metres.
 
@@ -25,9 +34,7 @@ def run_ahead(c: GuideContext, t: float) -> tuple[float, float]:
     """
     m, p, g = c.motion, c.p, c.geom
     assert m.pos is not None and m.heading is not None
-    horizon = pace_mps(c) * p.danger_horizon_s
-    need = c.probe.need_m(m.pos, p.body_radius_m + p.danger_buffer_m)
-    run = c.probe.run_m(m.pos, m.heading, need, horizon)
+    run = heading_run_m(c)
     dev = deviation_deg(pursuit(c, m.pos, c.trip.s), m.heading)
     if abs(dev) > p.straight_deg + p.hysteresis_deg:
         return run, 0.0
