@@ -195,3 +195,27 @@ def test_locate_refuses_an_absurd_tag_height_and_warns_when_time_runs_backwards(
     assert main([*base, "--tag-height", "-2"]) == 2
     assert main([*base, "--tag-height", "0.965"]) == 0
     assert "time runs backwards" in caplog.text
+
+
+def test_calibrate_at_a_mistyped_point_is_refused_saying_where_the_recording_was_made(
+    data_dir, tmp_path, capsys
+):
+    # the first static point of the real recording, typed 0.7 m off in x: the ranges' geometry
+    # says so, and where the recording seems to have been made (near the true point)
+    d = data_dir / STATIC
+    log = tmp_path / "p1.jsonl"
+    _head(d / "ranges.jsonl", log, 200)
+    first = json.loads((d / "truth.jsonl").read_text().splitlines()[0])
+    at = f"--at={first['x'] + 0.7},{first['y']},{first['z']}"
+    assert (
+        main(
+            ["calibrate", "--anchors", str(d / "anchors.json"), str(log), at, "-o", str(tmp_path / "c.json")]
+        )
+        == 2
+    )
+    err = capsys.readouterr().err
+    assert "fit a recording made" in err and "check the --at point" in err
+    where = err.split("at about (")[1].split(")")[0]
+    x, y = (float(v) for v in where.split(","))
+    assert abs(x - first["x"]) < 0.25 and abs(y - first["y"]) < 0.25
+    assert not (tmp_path / "c.json").exists()
