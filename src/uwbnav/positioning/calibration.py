@@ -282,7 +282,7 @@ def calibrate_stops(
         poses_of[a.id] = int(w.sum())
     # a wrong point first: its offsets follow the geometry, and the message can say where
     for at, medians in stop_medians:
-        _check_point(at, {a: pos[a] for a in medians}, medians)
+        _check_point(at, pos, medians)
     spread = max(measured.values()) - min(measured.values())
     if len(measured) > 1 and spread > MAX_SPREAD_M:
         listing = ", ".join(f"{k} {v:+.2f}" for k, v in measured.items())
