@@ -57,6 +57,7 @@ class Guide:
     def __init__(self):
         self.ticks = []
         self.routes = []
+        self.feet = []
 
     def set_route(self, route, label, t):
         self.routes.append(route)
@@ -70,7 +71,8 @@ class Guide:
             return [ReplanRequest(fix.t, fix.x_m, fix.y_m, "off_route")]
         return []
 
-    def on_heading(self, t, bearing):
+    def on_heading(self, t, bearing, feet=None):
+        self.feet.append(feet)
         return [Say(t, "turn_left", "Turn left", Priority.TURN)] if bearing > 180 else []
 
     def tick(self, t):
@@ -250,8 +252,12 @@ def test_the_snapshot_says_whether_the_helmet_feels_the_wearer_stand_or_walk():
     for i in range(2, 40):  # 2 s of a still head at 20 Hz: sensor noise only
         nav.feed(Heading(0.05 * i, 10.0, lin_acc_mps2=(0.01 * (i % 3), -0.01 * (i % 2), 0.02)))
     assert nav.snapshot()["gait"] == "standing"
+    # the guide hears it with every heading (a standing wearer's fix scatter is no walk)
+    assert nav.guide.feet[0] == "unknown" and nav.guide.feet[-1] == "standing"
     nav.positioner = Positioner()  # stand-ins without a detector
     assert nav.snapshot()["gait"] is None
+    nav.feed(Heading(2.5, 10.0))
+    assert nav.guide.feet[-1] is None
 
 
 def test_what_the_guide_says_after_arrival_still_reaches_the_speaker():

@@ -475,3 +475,23 @@ def test_arrival_counts_the_walk_on_of_someone_whose_walk_is_still_within_the_fi
             said_at = y
     assert said_at is not None
     assert math.hypot(0.5, 4.0 - said_at) > P.arrival_radius_m
+
+
+def _stand_facing_a_wall_with_scattering_fixes(feet):
+    """A standing wearer 1 m from a wall, facing it; the fixes (0.15 m error) drift toward it."""
+    g, _ = start(heading=0.0, clearance=_box(1.0, 1.0))
+    outs = []
+    for i in range(1, 41):
+        t = round(0.05 * i, 6)
+        outs += g.on_heading(t, 0.0, feet=feet)
+        if i % 2 == 0:
+            y = 0.02 * (i % 20)  # 0.35 m toward the wall within a second, then back
+            outs += g.on_fix(fix(t, 0.0, y, error_m=0.15))
+            outs += g.tick(t)
+    return says(outs)
+
+
+def test_a_standing_wearer_whose_fixes_scatter_hears_no_alert_when_the_imu_feels_no_steps():
+    assert "stop" in _stand_facing_a_wall_with_scattering_fixes(None)  # may be a walk: alert
+    assert "stop" not in _stand_facing_a_wall_with_scattering_fixes("standing")
+    assert "stop" in _stand_facing_a_wall_with_scattering_fixes("walking")

@@ -75,3 +75,48 @@ def test_only_the_last_second_counts():
         m.on_fix(t0 + i / 8, 0.0, 1.5)
     assert m.speed_mps == pytest.approx(0.0, abs=1e-9)
     assert math.isfinite(m.speed_mps)
+
+
+def _scatter_like_a_walk(m: Motion, feet: str | None) -> None:
+    """A standing wearer's fixes (0.15 m error) drifting 0.3 m ahead within a second: scatter."""
+    for i in range(10):
+        t = i / 8
+        m.on_heading(t, 0.0)
+        if feet is not None:
+            m.on_feet(t, feet)
+        m.on_fix(t, 1.0, 2.0 + 0.035 * i, 0.15)
+
+
+def test_a_still_head_vetoes_a_walk_the_fixes_only_may_be():
+    # in a building a standing wearer's fixes drift like a walk every few seconds; the helmet's
+    # IMU feels no steps, so that is no walk for the look-ahead's alert
+    m = Motion()
+    _scatter_like_a_walk(m, None)
+    assert m.maybe_walking and not m.walking  # without the IMU: may be a walk, for safety
+    m = Motion()
+    _scatter_like_a_walk(m, "standing")
+    assert not m.maybe_walking
+    for feet in ("walking", "unknown"):
+        m = Motion()
+        _scatter_like_a_walk(m, feet)
+        assert m.maybe_walking
+
+
+def test_a_stale_imu_state_vetoes_nothing():
+    m = Motion()
+    m.on_feet(0.0, "standing")  # the IMU then went quiet
+    for i in range(10):
+        t = 1.0 + i / 8
+        m.on_heading(t, 0.0)
+        m.on_fix(t, 1.0, 2.0 + 0.035 * i, 0.15)
+    assert m.maybe_walking
+
+
+def test_a_move_beyond_the_scatter_is_a_walk_whatever_the_imu_says():
+    m = Motion()
+    for i in range(12):
+        t = i / 8
+        m.on_heading(t, 0.0)
+        m.on_feet(t, "standing")
+        m.on_fix(t, 1.0, 2.0 + 0.1 * i, 0.05)  # 0.8 m/s, 1.1 m in 1.4 s: clean fixes
+    assert m.walking and m.maybe_walking

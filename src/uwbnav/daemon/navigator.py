@@ -260,7 +260,10 @@ class Navigator:
             out.append(
                 Status(h.t, "imu_calib", "ok" if min(h.calib) >= 2 else "degraded", str(list(h.calib)))
             )
-        guide_out = self.guide.on_heading(h.t, self.bearing_deg)
+        # what the IMU says of the feet keeps a standing wearer's fix scatter from raising alerts
+        gait = getattr(self.positioner, "gait", None)
+        feet = None if gait is None else str(gait.current(h.t))
+        guide_out = self.guide.on_heading(h.t, self.bearing_deg, feet=feet)
         if self.state in _GUIDED:
             out.extend(self._handle_guide(guide_out, h.t))
         return out

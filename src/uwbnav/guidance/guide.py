@@ -258,10 +258,16 @@ class Guide:
         self._evaluate(t, out)
         return out
 
-    def on_heading(self, t: float, bearing_deg: float) -> list[Out]:
-        """A heading sample, already rotated into the map frame (compass bearing)."""
+    def on_heading(self, t: float, bearing_deg: float, feet: str | None = None) -> list[Out]:
+        """A heading sample, already rotated into the map frame (compass bearing).
+
+        ``feet``: the helmet's stand/walk state at ``t`` (``standing``, ``walking``, ``unknown``)
+        where the IMU gives one; a standing wearer's scattering fixes then raise no alert.
+        """
         c = self._c
         out: list[Out] = []
+        if feet is not None:
+            c.motion.on_feet(t, feet)
         if not math.isfinite(bearing_deg):
             return out  # staleness handling will speak if this goes on
         c.motion.on_heading(t, bearing_deg)

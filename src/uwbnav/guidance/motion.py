@@ -50,6 +50,9 @@ MOVE_BASELINE_S = 1.2
 SCATTER_SIGMAS = 2.5
 #: walking moves the body within this of the way the head faces (people glance aside)
 AHEAD_DEG = 70.0
+#: the helmet's stand/walk state counts only this close in time to the newest fix (the IMU
+#: driver gives it with every heading, 20 a second; older means the IMU went quiet)
+FEET_FRESH_S = 0.5
 
 
 class Motion:
@@ -69,6 +72,9 @@ class Motion:
         self._speed_mps = 0.0
         self._headings: deque[tuple[float, float]] = deque()  # (t, unwrapped bearing) of the last second
         self._stand = StandPoint()
+        # the IMU's stand/walk state (positioning/gait.py) and when; None without one
+        self.feet: str | None = None
+        self.feet_t: float | None = None
 
     def on_fix(self, t: float, x: float, y: float, error_m: float = 0.0) -> None:
         """A valid fix (``error_m``: its 1σ error estimate).
@@ -104,6 +110,16 @@ class Motion:
             self._stand.add(t, x, y)
         else:
             self._stand.reset()
+
+    def on_feet(self, t: float, state: str) -> None:
+        """The helmet's stand/walk state at ``t``: ``standing``, ``walking`` or ``unknown``."""
+        self.feet, self.feet_t = state, t
+
+    def feet_still(self) -> bool:
+        """The IMU says the feet stand, as of the newest fix."""
+        if self.feet != "standing" or self.feet_t is None or self.fix_t is None:
+            return False
+        return abs(self.fix_t - self.feet_t) <= FEET_FRESH_S
 
     def on_bad_fix(self, t: float) -> None:
         """A fix that must not steer (invalid, or its error too large)."""
@@ -165,11 +181,20 @@ class Motion:
     @property
     def maybe_walking(self) -> bool:
         """The fixes could be a walk (fast enough, got a little way, roughly ahead): for safety,
-        which must not wait for a walk to rise above the scatter of bad fixes."""
+        which must not wait for a walk to rise above the scatter of bad fixes.
+
+        Not while the helmet's IMU says the feet stand and the move is within the fixes'
+        scatter: a head that does not bounce with steps is not walking, and in a building the
+        scatter of a standing wearer's fixes looks like a walk every few seconds (clinic, 16
+        trips: 68 of 232 alerts went to someone standing still, most right after an earlier
+        alert). A move beyond the scatter is a walk whatever the IMU says (:attr:`walking`).
+        """
         if self.speed_mps < WALKING_MPS or len(self._hist) < 2:
             return False
         (_, x0, y0), (_, x1, y1) = self._hist[0], self._hist[-1]
         if math.hypot(x1 - x0, y1 - y0) < MOVED_M:
+            return False
+        if self.feet_still() and not self.beyond_scatter((x0, y0), (x1, y1)):
             return False
         return self.heading is None or abs(wrap180(bearing_deg(x1 - x0, y1 - y0) - self.heading)) <= AHEAD_DEG
 
