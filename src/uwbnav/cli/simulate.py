@@ -65,6 +65,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="NAME",
         help=f"who walks: a person preset ({', '.join(_person_choices())}; docs/simulation.md 'People')",
     )
+    p.add_argument(
+        "--baseline",
+        metavar="OLD.json",
+        help="compare trip by trip with an earlier --json summary of the same batch (trips that now "
+        "succeed or fail, and whether that split is more than chance)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=run)
 
@@ -87,6 +93,11 @@ def run(args: argparse.Namespace) -> int:
     from uwbnav.sim.person import person
 
     person(args.person)  # an unknown name is a usage error before anything runs
+    baseline = None
+    if args.baseline:
+        from uwbnav.sim.paired import load_baseline
+
+        baseline = load_baseline(args.baseline)  # a bad file is a usage error before the batch
 
     bar = ProgressBar(args.trials, sys.stderr)
     if args.no_progress or args.trials < 5:
@@ -110,6 +121,10 @@ def run(args: argparse.Namespace) -> int:
     d["positioning"] = {k: q[k] for k in BATCH_FIGURES}
     if args.plot:
         d["plots"] = _plots(args, summary)
+    if baseline is not None:
+        from uwbnav.sim.paired import compare
+
+        d["paired"] = compare(baseline, d, where=args.baseline)
     if args.json:
         print(json.dumps(d))
         return 0
@@ -135,6 +150,11 @@ def run(args: argparse.Namespace) -> int:
     )
     if d["failed_seeds"]:
         print(f"  failed seeds  {' '.join(str(s) for s in d['failed_seeds'][:20])}")
+    if "paired" in d:
+        from uwbnav.sim.paired import describe
+
+        for line in describe(d["paired"]):
+            print(f"  {line}")
     print(f"  wall time     {d['wall_s']:.1f} s")
     for p in d.get("plots", []):
         print(f"  plot          {p}")

@@ -105,6 +105,7 @@ class BatchSummary:
             "heard_share": round(sum(r.heard for r in res) / max(1, sum(len(r.says) for r in res)), 3),
             "outcomes": outcomes,
             "failed_seeds": [r.seed for r in res if not r.success],
+            "collision_seeds": [r.seed for r in res if r.collision],
             # trips whose installation ran uncalibrated: the product refused the survey
             "uncalibrated_trips": sum(not r.calibrated for r in res),
             "wall_s": round(self.wall_s, 2),

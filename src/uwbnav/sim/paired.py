@@ -1,0 +1,112 @@
+"""Two batches of the same trips, compared trip by trip (``uwbnav simulate --baseline OLD.json``).
+
+A batch seed fixes every trip's start, destination and person, so two runs of the same batch
+with different code differ only where the change changed a trip. Their success rates move by
+chance too: a changed fix or prompt sends a trip down another path, and on 100 trips of 60 %
+success the rate's own spread is ±5 points. Counting the trips that now succeed and those that
+now fail, and asking how likely so lopsided a split is if the change made no difference (the
+exact two-sided McNemar test), tells a gain from a reshuffle.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from uwbnav.errors import ConfigError
+from uwbnav.sim.batch import SEED_STRIDE
+
+#: below this the split of changed trips is called a real difference, not chance
+SIGNIFICANT_P = 0.05
+
+#: the batch keys that must agree for the trips to be the same trips
+_SAME = ("scenario", "seed", "person", "map")
+
+
+def load_baseline(path: str | Path) -> dict[str, Any]:
+    """A ``uwbnav simulate --json`` summary from ``path``; :class:`ConfigError` if it is not one."""
+    p = Path(path)
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{p}: no such baseline file (the output of uwbnav simulate --json)") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise ConfigError(f"{p}: not a uwbnav simulate --json summary ({e})") from None
+    need = (*_SAME, "trials", "failed_seeds")
+    if not isinstance(doc, dict) or any(k not in doc for k in need):
+        missing = [k for k in need if not isinstance(doc, dict) or k not in doc]
+        raise ConfigError(f"{p}: not a uwbnav simulate --json summary (missing {', '.join(missing)})")
+    return doc
+
+
+def exact_mcnemar_p(gained: int, lost: int) -> float:
+    """Two-sided exact p of ``gained`` against ``lost`` changed trips if either way is as likely."""
+    n = gained + lost
+    if n == 0:
+        return 1.0
+    k = min(gained, lost)
+    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2.0**n
+    return min(1.0, 2.0 * tail)
+
+
+def compare(baseline: dict[str, Any], current: dict[str, Any], *, where: str = "baseline") -> dict[str, Any]:
+    """Trip-by-trip comparison of two summaries of the same batch (:func:`load_baseline`'s form).
+
+    Only the trips both ran count (the shorter batch's). :class:`ConfigError` when the batches are
+    not the same trips (another scenario, batch seed, person or map).
+    """
+    for k in _SAME:
+        if baseline.get(k) != current.get(k):
+            raise ConfigError(
+                f"{where}: not the same trips ({k} {baseline.get(k)!r} there, {current.get(k)!r} here); "
+                "run the baseline with the same --scenario, --seed, --person and --map"
+            )
+    n = min(int(baseline["trials"]), int(current["trials"]))
+    first = int(current["seed"]) * SEED_STRIDE
+    common = set(range(first, first + n))
+    old_fail = set(baseline["failed_seeds"]) & common
+    new_fail = set(current["failed_seeds"]) & common
+    gained, lost = sorted(old_fail - new_fail), sorted(new_fail - old_fail)
+    p = exact_mcnemar_p(len(gained), len(lost))
+    out: dict[str, Any] = {
+        "baseline": where,
+        "trials": n,
+        "baseline_success_rate": round((n - len(old_fail)) / n, 4),
+        "success_rate": round((n - len(new_fail)) / n, 4),
+        "now_succeed": gained,
+        "now_fail": lost,
+        "p_value": round(p, 4),
+        "significant": p < SIGNIFICANT_P,
+    }
+    if "collision_seeds" in baseline and "collision_seeds" in current:
+        old_c = set(baseline["collision_seeds"]) & common
+        new_c = set(current["collision_seeds"]) & common
+        out["collisions"] = {
+            "baseline": len(old_c),
+            "now": len(new_c),
+            "new": sorted(new_c - old_c),
+            "gone": sorted(old_c - new_c),
+            "p_value": round(exact_mcnemar_p(len(old_c - new_c), len(new_c - old_c)), 4),
+        }
+    return out
+
+
+def describe(paired: dict[str, Any]) -> list[str]:
+    """The comparison as lines of text for the terminal."""
+    n = paired["trials"]
+    verdict = "a real difference" if paired["significant"] else "within chance"
+    lines = [
+        f"against {paired['baseline']} ({n} common trips): success "
+        f"{100 * paired['baseline_success_rate']:.1f} % -> {100 * paired['success_rate']:.1f} %; "
+        f"{len(paired['now_succeed'])} trips now succeed, {len(paired['now_fail'])} now fail "
+        f"(exact two-sided p {paired['p_value']:.2f}: {verdict})"
+    ]
+    c = paired.get("collisions")
+    if c is not None:
+        lines.append(
+            f"collisions {c['baseline']} -> {c['now']} ({len(c['new'])} new, {len(c['gone'])} gone, "
+            f"p {c['p_value']:.2f})"
+        )
+    return lines
