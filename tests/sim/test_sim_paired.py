@@ -103,3 +103,5 @@ def test_simulate_compares_with_a_baseline(tmp_path, capsys):
     # a bad baseline stops before the batch runs, as a usage error
     assert main([*args, "--baseline", str(tmp_path / "nope.json")]) == 2
     assert "no such baseline file" in capsys.readouterr().err
+    assert main(["simulate", "--table2", "--baseline", str(path)]) == 2
+    assert "--table2 runs none" in capsys.readouterr().err

@@ -82,6 +82,8 @@ def run(args: argparse.Namespace) -> int:
     if args.config and not Path(args.config).is_file():
         raise ConfigError(f"{args.config}: no such config file")
     if args.table2:
+        if args.baseline:
+            raise ConfigError("--baseline compares two batches of trips; --table2 runs none")
         return _table2(args, map_path)
     checks.in_range("--trials", args.trials, 1, MAX_TRIALS)
     if args.workers is not None:
