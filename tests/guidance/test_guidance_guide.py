@@ -454,11 +454,13 @@ def test_a_standing_user_facing_the_only_way_is_sent_off_on_a_relaxed_walk_not_t
     assert "go_straight" not in says(out)
 
 
-def test_arrival_counts_the_walk_on_of_someone_whose_walk_is_still_within_the_fixes_scatter():
+@pytest.mark.parametrize("feet", [None, "standing"])
+def test_arrival_counts_the_walk_on_of_someone_whose_walk_is_still_within_the_fixes_scatter(feet):
     # walking at 0.8 m/s past the goal 0.5 m to its side, with fixes whose error estimate
     # (0.4 m) hides the walk from the "walking" test: the arrival is said before they enter the
     # radius, where walking on for its airtime and their reaction stops them inside it, not
-    # once they are inside and then walk through it and out
+    # once they are inside and then walk through it and out. Also when the helmet's IMU still
+    # says "standing" (it sees a set-off late): only the alert takes its word
     route = Route(t=0.0, goal="d", waypoints=((0.0, 0.0), (0.0, 4.0)), length_m=4.0)
     g, _ = start(route=route, heading=0.0, pos=(0.5, 0.0))
     said_at = None
@@ -466,7 +468,7 @@ def test_arrival_counts_the_walk_on_of_someone_whose_walk_is_still_within_the_fi
     while t < 7.0 and said_at is None:
         t = round(t + 0.05, 6)
         y = 0.8 * max(0.0, t - 1.0)
-        outs = g.on_heading(t, 0.0)
+        outs = g.on_heading(t, 0.0, feet=feet)
         if round(t * 20) % 2 == 0:
             outs += g.on_fix(fix(t, 0.5, y, error_m=0.4))
             outs += g.tick(t)

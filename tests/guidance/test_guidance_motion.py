@@ -92,14 +92,16 @@ def test_a_still_head_vetoes_a_walk_the_fixes_only_may_be():
     # IMU feels no steps, so that is no walk for the look-ahead's alert
     m = Motion()
     _scatter_like_a_walk(m, None)
-    assert m.maybe_walking and not m.walking  # without the IMU: may be a walk, for safety
+    assert m.may_walk_into_danger and not m.walking  # without the IMU: may be a walk, for safety
     m = Motion()
     _scatter_like_a_walk(m, "standing")
-    assert not m.maybe_walking
+    assert not m.may_walk_into_danger
+    # arrival and the watch after it still count it as a walk: the IMU sees a set-off late
+    assert m.maybe_walking
     for feet in ("walking", "unknown"):
         m = Motion()
         _scatter_like_a_walk(m, feet)
-        assert m.maybe_walking
+        assert m.may_walk_into_danger
 
 
 def test_a_stale_imu_state_vetoes_nothing():
@@ -109,7 +111,7 @@ def test_a_stale_imu_state_vetoes_nothing():
         t = 1.0 + i / 8
         m.on_heading(t, 0.0)
         m.on_fix(t, 1.0, 2.0 + 0.035 * i, 0.15)
-    assert m.maybe_walking
+    assert m.may_walk_into_danger
 
 
 def test_a_move_beyond_the_scatter_is_a_walk_whatever_the_imu_says():
@@ -119,4 +121,4 @@ def test_a_move_beyond_the_scatter_is_a_walk_whatever_the_imu_says():
         m.on_heading(t, 0.0)
         m.on_feet(t, "standing")
         m.on_fix(t, 1.0, 2.0 + 0.1 * i, 0.05)  # 0.8 m/s, 1.1 m in 1.4 s: clean fixes
-    assert m.walking and m.maybe_walking
+    assert m.walking and m.may_walk_into_danger

@@ -181,22 +181,31 @@ class Motion:
     @property
     def maybe_walking(self) -> bool:
         """The fixes could be a walk (fast enough, got a little way, roughly ahead): for safety,
-        which must not wait for a walk to rise above the scatter of bad fixes.
-
-        Not while the helmet's IMU says the feet stand and the move is within the fixes'
-        scatter: a head that does not bounce with steps is not walking, and in a building the
-        scatter of a standing wearer's fixes looks like a walk every few seconds (clinic, 16
-        trips: 68 of 232 alerts went to someone standing still, most right after an earlier
-        alert). A move beyond the scatter is a walk whatever the IMU says (:attr:`walking`).
-        """
+        which must not wait for a walk to rise above the scatter of bad fixes."""
         if self.speed_mps < WALKING_MPS or len(self._hist) < 2:
             return False
         (_, x0, y0), (_, x1, y1) = self._hist[0], self._hist[-1]
         if math.hypot(x1 - x0, y1 - y0) < MOVED_M:
             return False
-        if self.feet_still() and not self.beyond_scatter((x0, y0), (x1, y1)):
-            return False
         return self.heading is None or abs(wrap180(bearing_deg(x1 - x0, y1 - y0) - self.heading)) <= AHEAD_DEG
+
+    @property
+    def may_walk_into_danger(self) -> bool:
+        """:attr:`maybe_walking`, for the alert: not while the IMU feels no steps.
+
+        A head that does not bounce with steps is not walking, and in a building the scatter
+        of a standing wearer's fixes looks like a walk every few seconds (clinic, 16 trips: 68
+        of 232 alerts went to someone standing still, most right after an earlier alert). A
+        move beyond the scatter is a walk whatever the IMU says (:attr:`walking`). Only the
+        alert takes the IMU's word: the detector sees a set-off 0.6 s late, and arrival (where
+        they will stop) and the watch after it must not take a set-off for standing (rearranged
+        lab, two trips: "arrived" said at once to someone just setting off, who walked on into
+        the furniture beyond the goal).
+        """
+        if not self.maybe_walking:
+            return False
+        (_, x0, y0), (_, x1, y1) = self._hist[0], self._hist[-1]
+        return not (self.feet_still() and not self.beyond_scatter((x0, y0), (x1, y1)))
 
     @property
     def walking(self) -> bool:

@@ -21,7 +21,7 @@ def step(c: GuideContext, t: float, out: list[Out]) -> None:
         c.to_orient()
         return
     landed = h + safe_simple_delay_s(c) + p.halt_time_s + p.halt_settle_s
-    if t >= landed and (m.walking or m.maybe_walking) and danger_ahead(c, t):
+    if t >= landed and (m.walking or m.may_walk_into_danger) and danger_ahead(c, t):
         halt(c, t, out)
         return
     ready = t >= h + c.reaction.simple_delay_s + p.halt_settle_s and not m.walking

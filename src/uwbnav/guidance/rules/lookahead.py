@@ -65,7 +65,7 @@ def danger_ahead(c: GuideContext, t: float) -> bool:
     counts: the time "Stop." needs with a slow stop (reaction and halting), without the margin.
     """
     m = c.motion
-    moving = m.walking or setting_off(c, t) or m.maybe_walking
+    moving = m.walking or setting_off(c, t) or m.may_walk_into_danger
     if not c.probe.known or not moving or m.pos is None or m.heading is None:
         return False
     run, explained = run_ahead(c, t)
