@@ -82,6 +82,17 @@ def test_a_baseline_that_is_not_a_summary_is_a_clear_error(tmp_path):
     partial.write_text(json.dumps({"trials": 3}), encoding="utf-8")
     with pytest.raises(ConfigError, match="missing scenario"):
         load_baseline(partial)
+    listed = tmp_path / "list.json"
+    listed.write_text("[1, 2]", encoding="utf-8")
+    with pytest.raises(ConfigError, match="not a JSON object"):
+        load_baseline(listed)
+    wrong = tmp_path / "wrong.json"
+    wrong.write_text(json.dumps(_summary(failed=[1], failed_seeds="1 2")), encoding="utf-8")
+    with pytest.raises(ConfigError, match="failed_seeds must be a list of trial seeds"):
+        load_baseline(wrong)
+    wrong.write_text(json.dumps(_summary(failed=[1], trials=0)), encoding="utf-8")
+    with pytest.raises(ConfigError, match="trials must be a whole number"):
+        load_baseline(wrong)
 
 
 def test_simulate_compares_with_a_baseline(tmp_path, capsys):

@@ -204,8 +204,10 @@ class Motion:
         """
         if not self.maybe_walking:
             return False
+        if not self.feet_still():
+            return True
         (_, x0, y0), (_, x1, y1) = self._hist[0], self._hist[-1]
-        return not (self.feet_still() and not self.beyond_scatter((x0, y0), (x1, y1)))
+        return self.beyond_scatter((x0, y0), (x1, y1))
 
     @property
     def walking(self) -> bool:

@@ -34,10 +34,17 @@ def load_baseline(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"{p}: no such baseline file (the output of uwbnav simulate --json)") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
         raise ConfigError(f"{p}: not a uwbnav simulate --json summary ({e})") from None
-    need = (*_SAME, "trials", "failed_seeds")
-    if not isinstance(doc, dict) or any(k not in doc for k in need):
-        missing = [k for k in need if not isinstance(doc, dict) or k not in doc]
+    if not isinstance(doc, dict):
+        raise ConfigError(f"{p}: not a uwbnav simulate --json summary (not a JSON object)")
+    missing = [k for k in (*_SAME, "trials", "failed_seeds") if k not in doc]
+    if missing:
         raise ConfigError(f"{p}: not a uwbnav simulate --json summary (missing {', '.join(missing)})")
+    for key in ("failed_seeds", "collision_seeds"):
+        seeds = doc.get(key, [])
+        if not isinstance(seeds, list) or not all(isinstance(x, int) for x in seeds):
+            raise ConfigError(f"{p}: {key} must be a list of trial seeds (whole numbers)")
+    if not isinstance(doc["trials"], int) or doc["trials"] < 1:
+        raise ConfigError(f"{p}: trials must be a whole number of at least 1, got {doc['trials']!r}")
     return doc
 
 
