@@ -123,3 +123,19 @@ def test_a_young_cloud_still_as_wide_as_its_start_gives_no_valid_fix():
     old = until(5.0)
     assert pos._pf_sigma > 0.35 and old.error_m <= pos.params.max_error_m
     assert old.valid
+
+
+def test_the_ranges_only_track_can_be_re_seated_standing_where_the_cloud_is():
+    from uwbnav.positioning.ekf import RangeEKF
+
+    ekf = RangeEKF(
+        planar=True, z_m=1.7, range_sigma_m=0.1, accel_sigma_mps2=0.5, offset_walk_m=0.01, anchor_ids=("A1",)
+    )
+    ekf.init(0.0, np.array([1.0, 2.0, 1.7]), 0.5, 0.1, 0.05, anchor_offsets={"A1": (0.04, 0.02)})
+    ekf.kf.x[2, 0] = 0.8  # walking east
+    ekf.move_to((3.0, 4.0), 0.2)
+    assert ekf.position[:2] == pytest.approx([3.0, 4.0])
+    assert ekf.velocity[:2] == pytest.approx([0.0, 0.0])
+    assert ekf.horizontal_sigma_m == pytest.approx(0.2 * np.sqrt(2.0))
+    # what it learnt of the anchors stays
+    assert ekf.offset_m == pytest.approx(0.1) and ekf.anchor_offset_m("A1") == pytest.approx(0.04)

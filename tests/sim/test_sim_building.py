@@ -1,5 +1,6 @@
 """The radio at building scale (device list, reach, handover, host requests) and fix quality."""
 
+import itertools
 import math
 
 import numpy as np
@@ -114,3 +115,19 @@ def test_a_correct_survey_of_anchors_whose_offsets_spread_wide_is_accepted():
     from uwbnav.sim.trial import TrialSpec, bundled_map, run_trial
 
     assert run_trial(TrialSpec(1 * SEED_STRIDE + 41, str(bundled_map("clinic"))), timeout_s=0.5).calibrated
+
+
+def test_a_wearer_where_the_ranges_only_track_is_trapped_at_a_wall_gets_valid_fixes_again():
+    # clinic trial 79 of batch seed 0: the wearer stopped at (12.6, 13.0), where through-wall
+    # ranges from the far anchors pulled the ranges-only track into a wall and the map held it
+    # at the edge 1.35 m off, while the particle cloud sat 0.02 m from the truth. Every fix was
+    # flagged invalid for 140 s ("Stop. Position lost." every 15 s) and the trip timed out; the
+    # trapped track is now re-seated at the cloud, and positioning and the trip go on
+    from uwbnav.sim.trial import TrialSpec, bundled_map, run_trial
+
+    r = run_trial(TrialSpec(79, str(bundled_map("clinic"))))
+    assert fix_quality([r])["coverage"] > 0.85
+    valid_t = [f[0] for f in r.fixes if f[3]]
+    longest_gap = max(b - a for a, b in itertools.pairwise(valid_t))
+    assert longest_gap < 20.0
+    assert r.outcome == "arrived"

@@ -117,6 +117,18 @@ class RangeEKF:
         x, p = self.kf.x, self.kf.P
         return {a: (float(x[i, 0]), math.sqrt(max(float(p[i, i]), 0.0))) for a, i in self._ic.items()}
 
+    def move_to(self, xy: tuple[float, float], sigma_m: float) -> None:
+        """Re-seat the horizontal position at ``xy`` (1σ ``sigma_m``), standing; offsets kept."""
+        x, p = self.kf.x, self.kf.P
+        k = self.k
+        x[0, 0], x[1, 0] = xy
+        x[k : 2 * k, 0] = 0.0
+        for i in (0, 1, k, k + 1):
+            p[i, :] = 0.0
+            p[:, i] = 0.0
+        p[0, 0] = p[1, 1] = sigma_m**2
+        p[k, k] = p[k + 1, k + 1] = 0.3**2
+
     @property
     def horizontal_sigma_m(self) -> float:
         """1σ horizontal position error from the covariance: sqrt(Pxx + Pyy)."""

@@ -91,6 +91,11 @@ _PF_INJECT_EVERY_S = 1.0
 #: After the map had to move the estimate too far, fixes stay invalid this long (s).
 _MAP_PUSH_HOLD_S = 1.0
 
+#: The ranges-only track is trapped at a wall when it disagrees with a cloud this tight (m) for
+#: this long (s) while the map keeps pushing it: it is re-seated at the cloud.
+_EKF_TRAPPED_S = 3.0
+_EKF_TRAP_CLOUD_SIGMA_M = 0.2
+
 #: A jump fix must be confirmed by an independent one within this long (s).
 _JUMP_CONFIRM_S = 2.0
 
@@ -199,6 +204,7 @@ class Positioner:
         self._pf_weighed_by: set[str] = set()  # anchors whose ranges weighed the cloud since its start
         self._pf_started_t = -math.inf  # when the current cloud was started
         self._pf_disagrees = False  # the cloud and the EKF are further apart than both allow
+        self._pf_agree_t: float | None = None  # when the cloud and the EKF last clearly agreed
         self._pace_mps: float | None = None  # the wearer's walking pace, as the last cloud learnt it
         self._pf_inject_t = -math.inf
         self._heading: tuple[float, float] | None = None  # (t, compass bearing) from the IMU
@@ -613,6 +619,7 @@ class Positioner:
         self._pf_weighed_by = set()
         self._pf_started_t = ekf.t
         self._pf_disagrees = False
+        self._pf_agree_t = None
         if self._pf is not None:
             self._pf_sync(ekf)
 
@@ -658,6 +665,25 @@ class Positioner:
         lim = max(_PF_EKF_GAP_M, 3.0 * math.hypot(self._pf_sigma, ekf.horizontal_sigma_m))
         ekf_ok = sum(self._outcomes) <= self.params.gated_fraction_max * max(len(self._outcomes), self._round)
         self._pf_disagrees = gap > lim
+        if gap <= 0.5 * _PF_EKF_GAP_M or self._pf_agree_t is None:
+            self._pf_agree_t = t
+        elif (
+            self._pf_disagrees
+            and t - self._pf_agree_t >= _EKF_TRAPPED_S
+            and t - self._map_push_t < _MAP_PUSH_HOLD_S
+            and self._pf_sigma <= _EKF_TRAP_CLOUD_SIGMA_M
+            and len(self._pf_weighed_by) >= _PF_SETTLE_ANCHORS
+            and t - self._pf_started_t >= _PF_YOUNG_S
+        ):
+            # The ranges-only track held at a wall by the map, away from a tight cloud that the
+            # same ranges keep weighing there: the track is trapped (biased through-wall ranges
+            # pull it into the wall, the projection holds it at the edge), not the cloud wrong
+            # (clinic trip 79: the EKF 1.35 m off at a wall for 140 s, the cloud 0.02 m off,
+            # every fix invalid while the wearer stood). It starts again from the cloud.
+            ekf.move_to(self._pf_xy, max(self._pf_sigma, _PF_INIT_SIGMA_M))
+            self._pf_agree_t = t
+            self._count("ekf_reseat")
+            return
         if self._pf_disagrees and ekf_ok and t - self._pf_inject_t >= _PF_INJECT_EVERY_S:
             self._pf_inject_t = t
             sigma = max(ekf.horizontal_sigma_m / math.sqrt(2.0), _PF_INIT_SIGMA_M)
