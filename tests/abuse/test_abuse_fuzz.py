@@ -11,7 +11,7 @@ import json
 import tempfile
 from pathlib import Path
 
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from uwbnav.errors import UwbnavError
@@ -247,6 +247,8 @@ map_keys = st.sampled_from(
     ),
     sidecar=st.one_of(st.none(), st.binary(max_size=60), st.text(max_size=80).map(str.encode)),
 )
+# an image name that is a line break: its "not found" message once spanned two lines
+@example(fields={"image": '"\\n"'}, pgm=b"", sidecar=None)
 def test_map_reader(fields, pgm, sidecar):
     from uwbnav.planning import load_map
 

@@ -208,7 +208,9 @@ def _load_ros(p: Path, doc: dict[str, Any]) -> tuple[np.ndarray, float, tuple[fl
         raise MapError(f"{p}: field 'mode' must be trinary, scale or raw, got {mode!r}")
     img_path = (p.parent / image) if not Path(image).is_absolute() else Path(image)
     if not img_path.is_file():
-        raise MapError(f"{p}: field 'image': file {img_path} not found")
+        # a name with a line break or other control character is shown quoted: one line
+        shown = str(img_path) if str(img_path).isprintable() else repr(str(img_path))
+        raise MapError(f"{p}: field 'image': file {shown} not found")
     values, maxval = read_image(img_path)
     check_geometry(p, resolution, (float(origin[0]), float(origin[1])), values.shape[:2])
     if mode == "raw":
