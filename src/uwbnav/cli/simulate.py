@@ -95,11 +95,10 @@ def run(args: argparse.Namespace) -> int:
     from uwbnav.sim.person import person
 
     person(args.person)  # an unknown name is a usage error before anything runs
-    baseline = None
-    if args.baseline:
-        from uwbnav.sim.paired import load_baseline
+    from uwbnav.sim import paired
 
-        baseline = load_baseline(args.baseline)  # a bad file is a usage error before the batch
+    # a bad baseline file is a usage error before the batch runs
+    baseline = paired.load_baseline(args.baseline) if args.baseline else None
 
     bar = ProgressBar(args.trials, sys.stderr)
     if args.no_progress or args.trials < 5:
@@ -124,9 +123,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         d["plots"] = _plots(args, summary)
     if baseline is not None:
-        from uwbnav.sim.paired import compare
-
-        d["paired"] = compare(baseline, d, where=args.baseline)
+        d["paired"] = paired.compare(baseline, d, where=args.baseline)
     if args.json:
         print(json.dumps(d))
         return 0
@@ -153,9 +150,7 @@ def run(args: argparse.Namespace) -> int:
     if d["failed_seeds"]:
         print(f"  failed seeds  {' '.join(str(s) for s in d['failed_seeds'][:20])}")
     if "paired" in d:
-        from uwbnav.sim.paired import describe
-
-        for line in describe(d["paired"]):
+        for line in paired.describe(d["paired"]):
             print(f"  {line}")
     print(f"  wall time     {d['wall_s']:.1f} s")
     for p in d.get("plots", []):

@@ -261,9 +261,7 @@ class Navigator:
                 Status(h.t, "imu_calib", "ok" if min(h.calib) >= 2 else "degraded", str(list(h.calib)))
             )
         # what the IMU says of the feet keeps a standing wearer's fix scatter from raising alerts
-        gait = getattr(self.positioner, "gait", None)
-        feet = None if gait is None else str(gait.current(h.t))
-        guide_out = self.guide.on_heading(h.t, self.bearing_deg, feet=feet)
+        guide_out = self.guide.on_heading(h.t, self.bearing_deg, feet=self._gait_state(h.t))
         if self.state in _GUIDED:
             out.extend(self._handle_guide(guide_out, h.t))
         return out
@@ -537,12 +535,13 @@ class Navigator:
             "imu_calib": list(self._imu_calib) if self._imu_calib else None,
             # standing / walking / unknown from the helmet's linear acceleration: shows the IMU's
             # acceleration arrives (unknown without it) and what the wearer is doing
-            "gait": self._gait_state(),
+            "gait": self._gait_state(self._t),
             "counters": dict(self.counters),
         }
 
-    def _gait_state(self) -> str | None:
+    def _gait_state(self, t: float) -> str | None:
+        """The helmet's stand/walk state at ``t``; None without a detector (or a time)."""
         gait = getattr(self.positioner, "gait", None)
-        if gait is None or not math.isfinite(self._t):
+        if gait is None or not math.isfinite(t):
             return None
-        return str(gait.current(self._t))
+        return str(gait.current(t))
