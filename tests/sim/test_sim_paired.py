@@ -102,8 +102,9 @@ def test_simulate_compares_with_a_baseline(tmp_path, capsys):
     assert main(args) == 0
     first = json.loads(capsys.readouterr().out)
     assert len(first["collision_seeds"]) == first["collisions"]
+    assert len(first["arrived_trips"]) == first["successes"]
     # a baseline in which both trips failed: whatever succeeds now counts as a gain
-    base = dict(first, failed_seeds=[0, 1], collision_seeds=[])
+    base = dict(first, failed_seeds=[0, 1], collision_seeds=[], arrived_trips={})
     path = tmp_path / "base.json"
     path.write_text(json.dumps(base), encoding="utf-8")
     assert main([*args, "--baseline", str(path)]) == 0
@@ -116,3 +117,42 @@ def test_simulate_compares_with_a_baseline(tmp_path, capsys):
     assert "no such baseline file" in capsys.readouterr().err
     assert main(["simulate", "--table2", "--baseline", str(path)]) == 2
     assert "--table2 runs none" in capsys.readouterr().err
+
+
+def _arrived(figs):
+    return {str(s): {"time_ratio": tr, "stops": st, "prompts_per_m": pm} for s, (tr, st, pm) in figs.items()}
+
+
+def test_time_and_stops_are_compared_on_the_trips_both_arrive_in():
+    # trip 3 arrives only now (a long one): it must not count against the change
+    base = _summary(
+        failed=[3, 4], arrived_trips=_arrived({0: (3.0, 10, 2.0), 1: (4.0, 12, 2.5), 2: (5.0, 8, 1.0)})
+    )
+    now = _summary(
+        failed=[4],
+        arrived_trips=_arrived({0: (2.5, 6, 2.0), 1: (3.5, 9, 2.0), 2: (5.5, 8, 1.5), 3: (9.0, 30, 4.0)}),
+    )
+    b = compare(base, now)["both_arrived"]
+    assert b["trips"] == 3
+    assert b["time_ratio"]["baseline_median"] == 4.0 and b["time_ratio"]["median"] == 3.5
+    assert (b["time_ratio"]["lower"], b["time_ratio"]["higher"]) == (2, 1)
+    assert b["stops"]["baseline_mean"] == 10.0 and b["stops"]["mean"] == pytest.approx(7.667)
+    assert (b["stops"]["lower"], b["stops"]["higher"]) == (2, 0)  # trip 2's tie counts neither way
+    assert b["prompts_per_m"]["p_value"] == pytest.approx(1.0)
+    line = describe(compare(base, now))[-1]
+    assert line.startswith(
+        "on the 3 trips both arrive in: time ratio (median) 4.00 -> 3.50 (2 faster, 1 slower"
+    )
+    assert '"Stop."s per trip 10.00 -> 7.67' in line
+
+
+def test_a_baseline_without_per_trip_figures_compares_success_only(tmp_path):
+    now = _summary(failed=[], arrived_trips=_arrived({0: (3.0, 1, 1.0)}))
+    assert "both_arrived" not in compare(_summary(failed=[]), now)
+    wrong = tmp_path / "wrong.json"
+    wrong.write_text(json.dumps(_summary(failed=[], arrived_trips=[1, 2])), encoding="utf-8")
+    with pytest.raises(ConfigError, match="arrived_trips must map trial seeds"):
+        load_baseline(wrong)
+    wrong.write_text(json.dumps(_summary(failed=[], arrived_trips={"x": {}})), encoding="utf-8")
+    with pytest.raises(ConfigError, match="arrived_trips must map trial seeds"):
+        load_baseline(wrong)

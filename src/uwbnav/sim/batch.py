@@ -106,6 +106,9 @@ class BatchSummary:
             "outcomes": outcomes,
             "failed_seeds": [r.seed for r in res if not r.success],
             "collision_seeds": [r.seed for r in res if r.collision],
+            # per successful trip, so that two batches of the same trips can be compared on the
+            # trips both arrive in (``--baseline``): the medians above are over different trips
+            "arrived_trips": {str(r.seed): _trip_figures(r) for r in ok},
             # trips whose installation ran uncalibrated: the product refused the survey
             "uncalibrated_trips": sum(not r.calibrated for r in res),
             "wall_s": round(self.wall_s, 2),
@@ -115,6 +118,15 @@ class BatchSummary:
                 sub = [r for r in res if r.map_update == mode]
                 d[f"success_rate_{mode}"] = round(sum(r.success for r in sub) / len(sub), 4) if sub else None
         return d
+
+
+def _trip_figures(r: TrialResult) -> dict[str, float | int | None]:
+    """A successful trip's calm and speed: time ratio, "Stop."s and prompts per metre."""
+    return {
+        "time_ratio": round(r.time_ratio, 3) if math.isfinite(r.time_ratio) else None,
+        "stops": r.stops,
+        "prompts_per_m": round(r.prompts_per_m, 3) if math.isfinite(r.prompts_per_m) else None,
+    }
 
 
 def _mean(xs: Sequence[float]) -> float:

@@ -43,6 +43,11 @@ def load_baseline(path: str | Path) -> dict[str, Any]:
         seeds = doc.get(key, [])
         if not isinstance(seeds, list) or not all(isinstance(x, int) for x in seeds):
             raise ConfigError(f"{p}: {key} must be a list of trial seeds (whole numbers)")
+    arrived = doc.get("arrived_trips", {})
+    if not isinstance(arrived, dict) or not all(
+        isinstance(k, str) and k.isdigit() and isinstance(v, dict) for k, v in arrived.items()
+    ):
+        raise ConfigError(f"{p}: arrived_trips must map trial seeds to each trip's figures")
     if not isinstance(doc["trials"], int) or doc["trials"] < 1:
         raise ConfigError(f"{p}: trials must be a whole number of at least 1, got {doc['trials']!r}")
     return doc
@@ -97,7 +102,57 @@ def compare(baseline: dict[str, Any], current: dict[str, Any], *, where: str = "
             "gone": sorted(old_c - new_c),
             "p_value": round(exact_mcnemar_p(len(old_c - new_c), len(new_c - old_c)), 4),
         }
+    both = _both_arrived(baseline, current, common)
+    if both is not None:
+        out["both_arrived"] = both
     return out
+
+
+#: the per-trip figures compared on trips that arrive in both batches
+_TRIP_FIGURES = ("time_ratio", "stops", "prompts_per_m")
+
+
+def _both_arrived(
+    baseline: dict[str, Any], current: dict[str, Any], common: set[int]
+) -> dict[str, Any] | None:
+    """Time, "Stop."s and prompts on the trips both batches arrive in (their own medians are over
+    different trips: a change that saves hard trips adds long ones to the successes)."""
+    old, new = baseline.get("arrived_trips"), current.get("arrived_trips")
+    if not isinstance(old, dict) or not isinstance(new, dict):
+        return None  # a summary from before per-trip figures were kept
+    seeds = sorted(int(k) for k in set(old) & set(new) if int(k) in common)
+    out: dict[str, Any] = {"trips": len(seeds)}
+    for key in _TRIP_FIGURES:
+        pairs = [
+            (float(a), float(b))
+            for a, b in ((old[str(s)].get(key), new[str(s)].get(key)) for s in seeds)
+            if isinstance(a, (int, float)) and isinstance(b, (int, float))
+        ]
+        lower = sum(b < a for a, b in pairs)
+        higher = sum(b > a for a, b in pairs)
+        out[key] = {
+            "baseline_median": _median([a for a, _ in pairs]),
+            "median": _median([b for _, b in pairs]),
+            "baseline_mean": _mean([a for a, _ in pairs]),
+            "mean": _mean([b for _, b in pairs]),
+            "lower": lower,
+            "higher": higher,
+            # the sign test: as many trips lower as higher if the change made no difference
+            "p_value": round(exact_mcnemar_p(lower, higher), 4),
+        }
+    return out
+
+
+def _median(xs: list[float]) -> float | None:
+    if not xs:
+        return None
+    v = sorted(xs)
+    n = len(v)
+    return round(v[n // 2] if n % 2 else (v[n // 2 - 1] + v[n // 2]) / 2.0, 3)
+
+
+def _mean(xs: list[float]) -> float | None:
+    return round(sum(xs) / len(xs), 3) if xs else None
 
 
 def describe(paired: dict[str, Any]) -> list[str]:
@@ -116,4 +171,18 @@ def describe(paired: dict[str, Any]) -> list[str]:
             f"collisions {c['baseline']} -> {c['now']} ({len(c['new'])} new, {len(c['gone'])} gone, "
             f"p {c['p_value']:.2f})"
         )
+    b = paired.get("both_arrived")
+    if b is not None and b["trips"]:
+        tr, st, pm = b["time_ratio"], b["stops"], b["prompts_per_m"]
+        lines.append(
+            f"on the {b['trips']} trips both arrive in: time ratio (median) {_num(tr['baseline_median'])} -> "
+            f"{_num(tr['median'])} ({tr['lower']} faster, {tr['higher']} slower, p {tr['p_value']:.2f}); "
+            f'"Stop."s per trip {_num(st["baseline_mean"])} -> {_num(st["mean"])} (p {st["p_value"]:.2f}); '
+            f"prompts per metre (median) {_num(pm['baseline_median'])} -> {_num(pm['median'])} "
+            f"(p {pm['p_value']:.2f})"
+        )
     return lines
+
+
+def _num(x: float | None) -> str:
+    return "–" if x is None else f"{x:.2f}"
