@@ -69,7 +69,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--baseline",
         metavar="OLD.json",
         help="compare trip by trip with an earlier --json summary of the same batch (trips that now "
-        "succeed or fail, and whether that split is more than chance)",
+        "succeed or fail, and whether that split is more than chance; time, Stop.s and prompts "
+        "on the trips both arrive in)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=run)
