@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import pytest
 
@@ -55,6 +56,19 @@ def test_the_stop_distance_of_a_straight_walk_keeps_the_margin_a_walking_turns_d
     assert gap == pytest.approx(v * c.p.stop_margin_s)
     bare = v * (c.voice.length_s("stop", tone=STOP_TONE) + pacing.safe_simple_delay_s(c) + c.p.halt_time_s)
     assert pacing.stop_dist_m(c, margin=False) == pytest.approx(bare)
+
+
+def test_the_look_ahead_can_be_set_to_see_a_post_just_beside_the_heading():
+    # a post 0.33 m to the right of the line walked, 2 m ahead: the heading's own ray passes
+    # it with 3 cm beyond the body's room to spare, a wobble of a couple of degrees does not
+    def clearance(x, y):
+        return math.hypot(x - 0.33, y - 2.0)
+
+    alone = guide(clearance=clearance).context
+    assert alone.p.lookahead_spread_deg == 0.0  # off by default: the heading alone
+    assert lookahead.heading_run_m(alone) > 5.0
+    wide = guide(GuidanceParams(lookahead_spread_deg=2.0), clearance=clearance).context
+    assert lookahead.heading_run_m(wide) < 2.0
 
 
 def test_corners_further_than_the_corner_horizon_are_not_looked_at_yet():

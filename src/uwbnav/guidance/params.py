@@ -184,6 +184,18 @@ class GuidanceParams:
         "clearance beyond the body radius the look-ahead keeps: about the fix error's 1σ sideways, "
         "without stopping the user in every aisle.",
     )
+    lookahead_spread_deg: float = tunable(
+        0.0,
+        "deg",
+        0.0,
+        20.0,
+        "the look-ahead also checks the walk this far either side of the measured heading (0 = the "
+        "heading alone): a walk without sight wobbles by a few degrees, and one ray along the "
+        "heading meets a corner beside the way only once the wobble swings onto it, too late for a "
+        "stop. A caution setting: 2 deg halved collisions in simulated trips but added stops and "
+        "time, and in a small room the goal notice is no longer said (docs/guidance.md, tried "
+        "table), so it is off by default",
+    )
     stop_margin_s: float = tunable(
         0.5,
         "s",

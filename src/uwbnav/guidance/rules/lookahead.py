@@ -17,12 +17,17 @@ from uwbnav.guidance.trip_state import TripState
 
 
 def heading_run_m(c: GuideContext) -> float:
-    """The clear walk along the heading, the body and its danger buffer kept, up to the horizon."""
+    """The clear walk along the heading, the body and its danger buffer kept, up to the horizon.
+
+    Checked ``lookahead_spread_deg`` either side of the heading too, where set (off by
+    default): a walk without sight wobbles by a few degrees, and the one ray along the heading
+    meets a corner beside the way only once the wobble swings onto it, too late for a stop.
+    """
     m, p = c.motion, c.p
     assert m.pos is not None and m.heading is not None
     horizon = pace_mps(c) * p.danger_horizon_s
     need = c.probe.need_m(m.pos, p.body_radius_m + p.danger_buffer_m)
-    return c.probe.run_m(m.pos, m.heading, need, horizon)
+    return c.probe.run_m(m.pos, m.heading, need, horizon, p.lookahead_spread_deg)
 
 
 def run_ahead(c: GuideContext, t: float) -> tuple[float, float]:
