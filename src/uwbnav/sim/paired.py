@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import statistics
 from pathlib import Path
 from typing import Any
 
@@ -144,15 +145,11 @@ def _both_arrived(
 
 
 def _median(xs: list[float]) -> float | None:
-    if not xs:
-        return None
-    v = sorted(xs)
-    n = len(v)
-    return round(v[n // 2] if n % 2 else (v[n // 2 - 1] + v[n // 2]) / 2.0, 3)
+    return round(statistics.median(xs), 3) if xs else None
 
 
 def _mean(xs: list[float]) -> float | None:
-    return round(sum(xs) / len(xs), 3) if xs else None
+    return round(statistics.fmean(xs), 3) if xs else None
 
 
 def describe(paired: dict[str, Any]) -> list[str]:
