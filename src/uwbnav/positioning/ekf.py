@@ -19,6 +19,9 @@ import math
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
+#: velocity 1σ (m/s) of a track re-seated at a standing wearer (:meth:`RangeEKF.move_to`)
+RESEAT_VEL_SIGMA_MPS = 0.3
+
 
 class RangeEKF:
     """The filter core. Times in seconds, positions in metres.
@@ -118,7 +121,12 @@ class RangeEKF:
         return {a: (float(x[i, 0]), math.sqrt(max(float(p[i, i]), 0.0))) for a, i in self._ic.items()}
 
     def move_to(self, xy: tuple[float, float], sigma_m: float) -> None:
-        """Re-seat the horizontal position at ``xy`` (1σ ``sigma_m``), standing; offsets kept."""
+        """Re-seat the horizontal position at ``xy`` (1σ ``sigma_m``), standing; offsets kept.
+
+        The velocity restarts at zero with :data:`RESEAT_VEL_SIGMA_MPS`: a re-seat happens to a
+        wearer the cloud holds still, so a walking pace's uncertainty would let the next
+        through-wall range pull the track away again.
+        """
         x, p = self.kf.x, self.kf.P
         k = self.k
         x[0, 0], x[1, 0] = xy
@@ -127,7 +135,7 @@ class RangeEKF:
             p[i, :] = 0.0
             p[:, i] = 0.0
         p[0, 0] = p[1, 1] = sigma_m**2
-        p[k, k] = p[k + 1, k + 1] = 0.3**2
+        p[k, k] = p[k + 1, k + 1] = RESEAT_VEL_SIGMA_MPS**2
 
     @property
     def horizontal_sigma_m(self) -> float:
