@@ -8,7 +8,7 @@ import math
 import pytest
 
 from uwbnav.guidance import Catalog, GuidanceParams, Guide
-from uwbnav.guidance.rules import chime_learning, corners, halt, lookahead, pacing
+from uwbnav.guidance.rules import chime_learning, corners, halt, lookahead, orient, pacing
 from uwbnav.guidance.rules.context import GuideContext, Steering, TripProgress
 from uwbnav.guidance.trip_state import TripState
 from uwbnav.guidance.voice import STOP_TONE
@@ -69,6 +69,33 @@ def test_the_look_ahead_can_be_set_to_see_a_post_just_beside_the_heading():
     assert lookahead.heading_run_m(alone) > 5.0
     wide = guide(GuidanceParams(lookahead_spread_deg=2.0), clearance=clearance).context
     assert lookahead.heading_run_m(wide) < 2.0
+
+
+def test_a_send_off_beside_something_waits_for_the_stand_point_to_settle():
+    # the user stopped 0.2 m from a wall to the east (less room than the body and its buffer)
+    c = guide(clearance=lambda x, y: 0.2 - x).context
+    c.state = TripState.ORIENT
+    c.motion.on_feet(0.0, "standing")
+    out: list = []
+    orient.step(c, 0.0, out)
+    assert out == [] and c.state == TripState.ORIENT  # one fix: not yet a place to go from
+    t = 0.0
+    for i in range(1, 12):  # standing fixes for 1.1 s
+        t = 0.1 * i
+        c.motion.on_heading(t, 0.0)
+        c.motion.on_fix(t, 0.0, 0.0, 0.05)
+        c.motion.on_feet(t, "standing")
+    assert c.motion.stand_span_s >= c.p.stand_settle_s
+    orient.step(c, t, out)
+    assert out  # settled: a prompt now
+    # in the open nothing waits, and a stand point the fixes keep resetting holds it 2x at most
+    open_c = guide(clearance=lambda x, y: 5.0).context
+    open_c.state = TripState.ORIENT
+    assert not orient.unsettled_near_something(open_c, 0.0, (0.0, 0.0))
+    assert orient.unsettled_near_something(c, 10.0, (0.0, 0.0)) is False  # settled
+    c.motion._stand.reset()
+    assert orient.unsettled_near_something(c, 20.0, (0.0, 0.0))
+    assert not orient.unsettled_near_something(c, 20.0 + 2.0 * c.p.stand_settle_s, (0.0, 0.0))
 
 
 def test_corners_further_than_the_corner_horizon_are_not_looked_at_yet():

@@ -242,6 +242,11 @@ class Motion:
             return mean
         return self.pos
 
+    @property
+    def stand_span_s(self) -> float:
+        """How long the standing fixes behind :attr:`stand_xy` span (0 while walking)."""
+        return self._stand.span_s
+
     def pos_fresh(self, t: float, within_s: float) -> bool:
         """A valid fix in the last ``within_s``."""
         return self.pos_t is not None and t - self.pos_t <= within_s

@@ -486,6 +486,13 @@ class GuidanceParams:
         5.0,
         "something the route does not explain within this many stop distances is corrected at once, without waiting for the last correction's effect (farther, the correction waits its turn).",
     )
+    stand_settle_s: float = tunable(
+        1.0,
+        "s",
+        0.0,
+        10.0,
+        "next to something (less room than the body and its buffer), a standing user is sent off only once their fixes since they stopped span this long (at most twice this is waited): the fixes just after a stop can be 0.1-0.3 m off, which there decides between a clear walk and one into it; 0 = off.",
+    )
     stand_wait_s: float = tunable(
         3.0,
         "s",

@@ -52,6 +52,11 @@ class StandPoint:
         return len(self._fixes)
 
     @property
+    def span_s(self) -> float:
+        """Seconds between the first and the last fix in the mean (0 with fewer than two)."""
+        return self._fixes[-1][0] - self._fixes[0][0] if len(self._fixes) > 1 else 0.0
+
+    @property
     def xy(self) -> tuple[float, float] | None:
         """The mean position, or ``None`` with no standing fix yet."""
         n = len(self._fixes)

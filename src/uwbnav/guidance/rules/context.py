@@ -71,6 +71,7 @@ class Steering:
     dir_heard_t: float = NEG_INF  # when the last direction prompt is (was) heard
     chime_turn: tuple[float, float, float] | None = None  # (start t, start heading, asked deg) of that turn
     still_t: float | None = None  # the heading has not moved since
+    settle_from_t: float | None = None  # since when a send-off waits for the stand point to settle
     # (route, map probe, rounded pose, bearing): the standing user's far way, computed once
     far_cache: tuple[RouteGeometry, ClearanceProbe, tuple[float, float, float], float] | None = None
 

@@ -31,6 +31,8 @@ def step(c: GuideContext, t: float, out: list[Out]) -> None:
         return
     pos = m.stand_xy or m.pos
     assert pos is not None
+    if unsettled_near_something(c, t, pos):
+        return
     h = m.heading
     need = go_need_m(c, pos)
     walk = walk_off_m(c)
@@ -93,6 +95,33 @@ def step(c: GuideContext, t: float, out: list[Out]) -> None:
     target = wrap360(h - sign * away)
     cmd = ROTATE_LEFT if sign > 0 else ROTATE_RIGHT
     turn_prompt(c, t, out, cmd, target, deviation_deg(target, h), walking=False)
+
+
+def unsettled_near_something(c: GuideContext, t: float, pos: tuple[float, float]) -> bool:
+    """Wait before sending off from beside something until the stand point has settled.
+
+    Next to furniture or a wall a 10-30 cm error in where the user stands decides between a
+    clear walk and one into it, and the fixes just after a stop are the worst of all (the
+    positioner's track walks on for a moment after the wearer stops). In simulated trips such
+    send-offs came from one or two fixes 0.2-0.34 m off, read as a spot with less room than the
+    body, and walked people into the table or wall beside them (lab, 200 trips: one of five
+    collisions; clinic, 40 trips: two of four collisions within 4 s of a send-off). So there, a
+    prompt waits until the fixes since they stopped span ``stand_settle_s``, for at most twice
+    that (a stand point the fixes keep resetting would otherwise hold the trip for ever).
+    """
+    m, p, st = c.motion, c.p, c.steer
+    if p.stand_settle_s <= 0.0 or c.probe.room_at(pos) >= p.body_radius_m + p.safety_buffer_m:
+        st.settle_from_t = None
+        return False
+    if m.stand_span_s >= p.stand_settle_s:
+        st.settle_from_t = None
+        return False
+    if st.settle_from_t is None:
+        st.settle_from_t = t
+    if t - st.settle_from_t >= 2.0 * p.stand_settle_s:
+        st.settle_from_t = None
+        return False
+    return True
 
 
 def reachable_way(
