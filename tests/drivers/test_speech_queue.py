@@ -91,3 +91,15 @@ def test_arrival_drops_queued_turns_but_keeps_information():
     res = q.push_say(say("arrived", Priority.ARRIVAL), "en")
     assert [u.label for u in res.replaced] == ["say:turn_left"]
     assert drain(q) == ["say:arrived", "say:distance_goal"]
+
+
+def test_arrival_cuts_a_notice_that_is_playing_and_does_not_repeat_it():
+    q = UtteranceQueue()
+    q.push_say(say("navigating_to", Priority.INFO), "en")
+    playing = q.pop()
+    res = q.push_say(say("arrived", Priority.ARRIVAL), "en", playing)
+    assert res.preempt
+    assert drain(q) == ["say:arrived"]  # "Going to the kitchen" after "arrived" is no news
+    # a direction prompt playing is not cut: arrival waits for it (its timing counts that)
+    q.push_say(say("slight_left", Priority.TURN), "en")
+    assert not q.push_say(say("arrived", Priority.ARRIVAL), "en", q.pop()).preempt

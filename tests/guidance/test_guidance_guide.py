@@ -95,6 +95,22 @@ def test_facing_the_way_the_trip_starts_with_go_straight_and_the_notice_waits_fo
     assert notices[0].t > 1.5  # once they walk, when it cannot hold up a direction cue
 
 
+def test_the_notice_is_not_started_where_arrival_is_due_within_it():
+    # a corner 2 m on holds the notice back; the last leg is 4 m: said there, "Going to Door,
+    # 6 metres." would still be playing at the goal (and "arrived" cuts it)
+    route = Route(t=0.0, goal="door", waypoints=((0.0, 0.0), (0.0, 2.0), (4.0, 2.0)), length_m=6.0)
+    g, _out = start(route=route, heading=0.0)
+
+    def pos(t):
+        d = 0.8 * max(0.0, t - 1.5)
+        return (0.0, d) if d <= 2.0 else (min(4.0, d - 2.0), 2.0)
+
+    w = Walk(g).run(9.0, pos, lambda t: 0.0 if pos(t)[1] < 2.0 else 90.0)
+    cmds = [s.command for s in w.says()]
+    assert "arrived" in cmds
+    assert "navigating_to" not in cmds
+
+
 def test_facing_away_a_standing_user_is_turned_on_the_spot_not_sent_off():
     g, out = start(heading=180.0)
     cmds = says(out)

@@ -11,7 +11,9 @@ Rules (issue 4, audio wayfinding practice):
 * A SAFETY utterance **pre-empts** whatever non-safety utterance is playing, and drops the queued
   TURN instructions: they were computed before the situation that made us say "stop".
 * An ARRIVAL utterance drops the queued TURN instructions too (a "turn left" after "you have
-  arrived" is wrong guidance), but waits for the one playing.
+  arrived" is wrong guidance), but waits for the one playing. It **cuts a spoken notice** that
+  is playing, and the notice is not said again: a walker who hears "arrived" two seconds late
+  walks on into whatever lies beyond the goal.
 * A TURN instruction **cuts a spoken notice** (INFO) that is playing: a direction cue that waits
   for "Going to the window, 6 metres." is two seconds late, and the notice is said again after it.
 * The queue is bounded; when full the least urgent, oldest entry goes first.
@@ -101,7 +103,7 @@ class UtteranceQueue:
         res.preempt = current is not None and (
             (item.priority == Priority.SAFETY and current.priority > Priority.SAFETY)
             or (
-                item.priority == Priority.TURN
+                item.priority in (Priority.TURN, Priority.ARRIVAL)
                 and current.priority == Priority.INFO
                 and current.say is not None
             )

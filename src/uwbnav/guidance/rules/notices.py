@@ -15,8 +15,9 @@ def flush_info(c: GuideContext, t: float, out: list[Out]) -> None:
     """Say a pending notice only where it cannot hold up a direction cue.
 
     The speaker plays one phrase at a time: a notice playing when a corner's turn or a
-    correction is due would delay it by its whole length. So a notice waits for a walk with
-    no corner and nothing ahead for its airtime plus a prompt's; one not said within
+    correction is due would delay it by its whole length (and "arrived", which cuts it). So a
+    notice waits for a walk with no corner, no goal and nothing ahead for its airtime plus a
+    prompt's; one not said within
     :attr:`GuidanceParams.info_max_wait_s` is dropped (it was news then, not now).
     """
     tr = c.trip
@@ -36,6 +37,8 @@ def flush_info(c: GuideContext, t: float, out: list[Out]) -> None:
     k = next_corner(c)
     if k is not None and g.distance_to(m.pos, k) < reach:
         return
+    if c.trip.k == g.last_index and g.distance_to(m.pos, g.last_index) < reach + c.p.arrival_radius_m:
+        return  # "arrived" is due within it (and cuts it: a notice then is no news)
     run, explained = run_ahead(c, t)
     if run < min(explained - c.p.expected_slack_m, reach):
         return
