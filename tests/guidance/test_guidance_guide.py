@@ -14,6 +14,7 @@ import pytest
 
 from uwbnav.frames import wrap360
 from uwbnav.guidance import Catalog, GuidanceParams, Guide, ReplanRequest
+from uwbnav.guidance.rules.pacing import arrival_lead_s
 from uwbnav.guidance.rules.ways import far_way
 from uwbnav.guidance.trip_state import TripState
 from uwbnav.guidance.voice import ARRIVAL_TONE, STOP_TONE
@@ -109,6 +110,23 @@ def test_the_notice_is_not_started_where_arrival_is_due_within_it():
     cmds = [s.command for s in w.says()]
     assert "arrived" in cmds
     assert "navigating_to" not in cmds
+
+
+def test_walking_into_open_floor_arrived_is_timed_by_the_likely_stop_not_a_slow_one():
+    # 12 m north at 1 m/s, nothing beyond the goal: a slow stop would walk into nothing, so
+    # "arrived" comes where this person will most likely stop (not a slow reaction early, which
+    # leaves the many who react faster standing short of the goal)
+    g, _out = start(heading=0.0)
+    w = Walk(g).run(16.0, lambda t: (0.0, min(12.0, 1.0 * max(0.0, t - 1.5))), 0.0)
+    said = [s.t for s in w.says() if s.command == "arrived"]
+    assert said
+    y_said = min(12.0, said[0] - 1.5)
+    c = g.context
+    typical = arrival_lead_s(c, said[0], typical=True)
+    assert typical < arrival_lead_s(c, said[0])  # the prior person: a slow one is slower
+    # the stop point said for lies inside the radius by the likely reaction, not the slow one
+    edge = 12.0 - P.arrival_radius_m
+    assert edge <= y_said + typical <= edge + 0.35  # a slow reaction's lead: ~0.4 m short of it
 
 
 def test_facing_away_a_standing_user_is_turned_on_the_spot_not_sent_off():

@@ -91,8 +91,11 @@ def least_rotation_deg(c: GuideContext) -> float:
     return chime_endable_deg(c, c.reaction.rotate_dps) + c.p.rotation_floor_extra_deg
 
 
-def arrival_lead_s(c: GuideContext, t: float) -> float:
+def arrival_lead_s(c: GuideContext, t: float, *, typical: bool = False) -> float:
     """From ``t`` until a walker told "arrived" now stops walking (halting not included).
+
+    With ``typical``, by the person's expected stop reaction (their own, or the prior) rather
+    than a slow one: where walking on for a slow stop is clear as well.
 
     The earcon waits for a phrase still playing (unless it cuts it), and the stop on it is a
     simple reaction: this person's own once measured, a slow one before. (Timed by the slower
@@ -102,4 +105,4 @@ def arrival_lead_s(c: GuideContext, t: float) -> float:
     the alert, :mod:`uwbnav.guidance.rules.after_arrival`.)
     """
     heard_in = c.voice.heard_in_s(t, "arrived", tone=ARRIVAL_TONE, destination=c.trip.dest)
-    return heard_in + safe_simple_delay_s(c)
+    return heard_in + (c.reaction.simple_delay_s if typical else safe_simple_delay_s(c))
