@@ -98,6 +98,22 @@ def test_a_send_off_beside_something_waits_for_the_stand_point_to_settle():
     assert not orient.unsettled_near_something(c, 20.0 + 2.0 * c.p.stand_settle_s, (0.0, 0.0))
 
 
+def test_without_fixes_the_look_ahead_counts_the_walk_since_the_last_one():
+    wall = {"y": 99.0}
+    c = guide(clearance=lambda x, y: wall["y"] - y).context
+    t = 0.0
+    for i in range(21):  # walking north at 1 m/s up to (0, 0)
+        t = 0.1 * i
+        c.motion.on_heading(t, 0.0)
+        c.motion.on_fix(t, 0.0, -2.0 + 0.1 * i, 0.05)
+    assert c.motion.walking
+    # the wall just beyond a stop's distance and the body's room: no danger at the last fix
+    wall["y"] = pacing.stop_dist_m(c) + c.p.body_radius_m + c.p.danger_buffer_m + 0.3
+    assert not lookahead.danger_ahead(c, t)
+    assert not lookahead.danger_ahead(c, t + 0.2)  # a fix or two late is the usual scatter
+    assert lookahead.danger_ahead(c, t + 0.5)  # half a second without one: they walked on
+
+
 def test_corners_further_than_the_corner_horizon_are_not_looked_at_yet():
     near = guide().context
     assert corners.next_corner(near) == 1  # the bend 4 m on

@@ -486,6 +486,13 @@ class GuidanceParams:
         5.0,
         "something the route does not explain within this many stop distances is corrected at once, without waiting for the last correction's effect (farther, the correction waits its turn).",
     )
+    fix_gap_s: float = tunable(
+        0.3,
+        "s",
+        0.05,
+        5.0,
+        "no fix for longer than this (two or three missed at the usual 8 a second): the look-ahead counts the walk since the last one, and the route explains nothing ahead (its turns and 'arrived' cannot be timed blind). A radio outage left a lab walker's last fix 2.5 m before a wall; 'position lost' a second later landed too late.",
+    )
     stand_settle_s: float = tunable(
         1.0,
         "s",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from uwbnav.guidance.rules.context import GuideContext, Out
+from uwbnav.guidance.rules.pacing import safe_simple_delay_s
 from uwbnav.guidance.trip_state import TripState
 from uwbnav.guidance.voice import STOP_TONE
 
@@ -32,8 +33,10 @@ def check_health(c: GuideContext, t: float, out: list[Out]) -> None:
             tr.lost_said_t = t
             tr.arrive_run = 0
             c.reset_steering()
-            if c.motion.maybe_walking or c.motion.walking:
+            if (c.motion.maybe_walking or c.motion.walking) and not alert_in_hand(c, t):
                 # walking: the alert first, which stops them a second sooner than the words
+                # (not again if one said just now is still being acted on: the look-ahead
+                # counts the walk since the last fix and often stops them before this)
                 c.voice.say(t, "stop", out, tone=STOP_TONE)
             c.voice.say(t, f"{reason}_lost", out)
         return
@@ -49,3 +52,12 @@ def check_health(c: GuideContext, t: float, out: list[Out]) -> None:
         tr.lost_reason = reason
         tr.lost_said_t = t
         c.voice.say(t, f"{reason}_lost", out)
+
+
+def alert_in_hand(c: GuideContext, t: float) -> bool:
+    """The alert was said so recently that even a slow stop on it has not landed yet."""
+    p = c.p
+    landed = (
+        c.voice.length_s("stop", tone=STOP_TONE) + safe_simple_delay_s(c) + p.halt_time_s + p.halt_settle_s
+    )
+    return c.voice.since("stop", t) < landed

@@ -74,6 +74,12 @@ def danger_ahead(c: GuideContext, t: float) -> bool:
     if not c.probe.known or not moving or m.pos is None or m.heading is None:
         return False
     run, explained = run_ahead(c, t)
+    gap = t - m.pos_t if m.pos_t is not None else 0.0
+    if gap > c.p.fix_gap_s:
+        # no fix for a while: they walk on from the last one, and the route's own prompts
+        # (a corner's turn, "arrived") cannot be timed without a position
+        run -= max(m.speed_mps, pace_mps(c) if setting_off(c, t) else 0.0) * gap
+        explained = 0.0
     if explained > 0 and run >= explained - c.p.expected_slack_m:
         return False  # the way bends or ends before the obstacle: the route's prompts handle it
     return run < stop_dist_m(c, margin=c.state != TripState.TURN)
