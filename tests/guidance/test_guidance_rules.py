@@ -69,6 +69,7 @@ def test_the_look_ahead_can_be_set_to_see_a_post_just_beside_the_heading():
     assert lookahead.heading_run_m(alone) > 5.0
     wide = guide(GuidanceParams(lookahead_spread_deg=2.0), clearance=clearance).context
     assert lookahead.heading_run_m(wide) < 2.0
+    assert lookahead.heading_run_m(wide, spread=False) > 5.0  # what a notice waits for
 
 
 def test_a_send_off_beside_something_waits_for_the_stand_point_to_settle():

@@ -16,22 +16,25 @@ from uwbnav.guidance.rules.ways import pursuit
 from uwbnav.guidance.trip_state import TripState
 
 
-def heading_run_m(c: GuideContext) -> float:
+def heading_run_m(c: GuideContext, *, spread: bool = True) -> float:
     """The clear walk along the heading, the body and its danger buffer kept, up to the horizon.
 
-    Checked ``lookahead_spread_deg`` either side of the heading too, where set (off by
-    default): a walk without sight wobbles by a few degrees, and the one ray along the heading
-    meets a corner beside the way only once the wobble swings onto it, too late for a stop.
+    With ``spread``, checked ``lookahead_spread_deg`` either side of the heading too, where set
+    (off by default): a walk without sight wobbles by a few degrees, and the one ray along the
+    heading meets a corner beside the way only once the wobble swings onto it, too late for a
+    stop.
     """
     m, p = c.motion, c.p
     assert m.pos is not None and m.heading is not None
     horizon = pace_mps(c) * p.danger_horizon_s
     need = c.probe.need_m(m.pos, p.body_radius_m + p.danger_buffer_m)
-    return c.probe.run_m(m.pos, m.heading, need, horizon, p.lookahead_spread_deg)
+    return c.probe.run_m(m.pos, m.heading, need, horizon, p.lookahead_spread_deg if spread else 0.0)
 
 
-def run_ahead(c: GuideContext, t: float) -> tuple[float, float]:
+def run_ahead(c: GuideContext, t: float, *, spread: bool = True) -> tuple[float, float]:
     """(clear run along the heading, how much of it the route explains) in metres.
+
+    ``spread`` as in :func:`heading_run_m` (off for a wait that is not about safety).
 
     The second is where the route itself turns away or ends: a wall beyond the next corner
     (which gets its own turn prompt) or furniture beyond the goal (arrival stops the user)
@@ -39,7 +42,7 @@ def run_ahead(c: GuideContext, t: float) -> tuple[float, float]:
     """
     m, p, g = c.motion, c.p, c.geom
     assert m.pos is not None and m.heading is not None
-    run = heading_run_m(c)
+    run = heading_run_m(c, spread=spread)
     dev = deviation_deg(pursuit(c, m.pos, c.trip.s), m.heading)
     if abs(dev) > p.straight_deg + p.hysteresis_deg:
         return run, 0.0

@@ -39,7 +39,9 @@ def flush_info(c: GuideContext, t: float, out: list[Out]) -> None:
         return
     if c.trip.k == g.last_index and g.distance_to(m.pos, g.last_index) < reach + c.p.arrival_radius_m:
         return  # "arrived" is due within it (and cuts it: a notice then is no news)
-    run, explained = run_ahead(c, t)
+    # a notice waits for a clear way along the heading; the safety look's spread either side
+    # (lookahead_spread_deg) is for stopping someone, and held the notice in every lab trip
+    run, explained = run_ahead(c, t, spread=False)
     if run < min(explained - c.p.expected_slack_m, reach):
         return
     tr.pending_info = None
