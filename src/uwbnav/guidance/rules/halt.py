@@ -9,7 +9,7 @@ from __future__ import annotations
 from uwbnav.guidance.actions import ReplanRequest
 from uwbnav.guidance.rules.context import GuideContext, Out
 from uwbnav.guidance.rules.lookahead import danger_ahead
-from uwbnav.guidance.rules.pacing import safe_simple_delay_s
+from uwbnav.guidance.rules.pacing import slow_stop_landed_s
 from uwbnav.guidance.rules.prompts import halt
 
 
@@ -20,7 +20,7 @@ def step(c: GuideContext, t: float, out: list[Out]) -> None:
     if h is None:
         c.to_orient()
         return
-    landed = h + safe_simple_delay_s(c) + p.halt_time_s + p.halt_settle_s
+    landed = h + slow_stop_landed_s(c)
     if t >= landed and (m.walking or m.may_walk_into_danger) and danger_ahead(c, t):
         halt(c, t, out)
         return

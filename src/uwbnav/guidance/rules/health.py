@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from uwbnav.guidance.rules.context import GuideContext, Out
-from uwbnav.guidance.rules.pacing import safe_simple_delay_s
+from uwbnav.guidance.rules.pacing import slow_stop_landed_s
 from uwbnav.guidance.trip_state import TripState
 from uwbnav.guidance.voice import STOP_TONE
 
@@ -56,8 +56,4 @@ def check_health(c: GuideContext, t: float, out: list[Out]) -> None:
 
 def alert_in_hand(c: GuideContext, t: float) -> bool:
     """The alert was said so recently that even a slow stop on it has not landed yet."""
-    p = c.p
-    landed = (
-        c.voice.length_s("stop", tone=STOP_TONE) + safe_simple_delay_s(c) + p.halt_time_s + p.halt_settle_s
-    )
-    return c.voice.since("stop", t) < landed
+    return c.voice.since("stop", t) < c.voice.length_s("stop", tone=STOP_TONE) + slow_stop_landed_s(c)

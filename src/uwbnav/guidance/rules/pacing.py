@@ -29,6 +29,11 @@ def safe_simple_delay_s(c: GuideContext) -> float:
     return max(r.simple_delay_s, r.simple_share_now * c.p.safe_delay_prior_s)
 
 
+def slow_stop_landed_s(c: GuideContext) -> float:
+    """From a "Stop." heard until even a slow stop on it has landed and settled."""
+    return safe_simple_delay_s(c) + c.p.halt_time_s + c.p.halt_settle_s
+
+
 def setting_off(c: GuideContext, t: float) -> bool:
     """Sent off and not yet measured walking, but they may well be moving already."""
     go = c.steer.go_heard_t
