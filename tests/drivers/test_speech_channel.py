@@ -90,3 +90,17 @@ def test_heard_at_accounts_for_what_plays_first() -> None:
     # a direction cue cuts a notice but waits for anything more urgent
     turn = Say(0.2, "turn_left", "Turn left.", Priority.TURN)
     assert ch.heard_at(turn) == pytest.approx(2 * (PLAYER_LATENCY_S + 1.0))
+
+
+def test_heard_at_knows_the_arrival_cuts_a_notice_as_the_queue_does() -> None:
+    # the guide times "arrived" by this prediction: it must match what the speaker then does
+    ch = channel()
+    ch.push(Say(0.0, "navigating_to", "Going to the kitchen, five metres.", Priority.INFO))
+    ch.advance(0.2)
+    arrived = Say(0.2, "arrived", "Arrived.", Priority.ARRIVAL)
+    predicted = ch.heard_at(arrived)
+    assert predicted == pytest.approx(0.2 + PLAYER_LATENCY_S + 1.0)  # not after the notice
+    ch.push(arrived)
+    got = [p for p in ch.advance(10.0) if p.heard]
+    assert [p.say.command for p in got if p.say is not None] == ["arrived"]
+    assert got[0].t_end == pytest.approx(predicted)

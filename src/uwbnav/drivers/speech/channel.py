@@ -23,7 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 from uwbnav.drivers.speech.durations import PLAYER_LATENCY_S, tone_duration_s
-from uwbnav.drivers.speech.queue import DEFAULT_MAX_LEN, PushResult, Utterance, UtteranceQueue
+from uwbnav.drivers.speech.queue import DEFAULT_MAX_LEN, PushResult, Utterance, UtteranceQueue, cuts_playing
 from uwbnav.drivers.speech.speaker import PRIORITY_TONE
 from uwbnav.records import Priority, Say
 
@@ -138,10 +138,7 @@ class SpeechChannel:
         """When a new utterance of ``priority`` would start: after what plays and what queues before it."""
         t = self._t
         p = self._playing
-        cuts = p is not None and (
-            (priority == Priority.SAFETY and p.item.priority > Priority.SAFETY)
-            or (priority == Priority.TURN and p.item.priority == Priority.INFO and p.item.say is not None)
-        )
+        cuts = p is not None and cuts_playing(priority, p.item)
         if p is not None and not cuts:
             t = p.t_end
         elif self._ready_t is not None and self._playing is None:

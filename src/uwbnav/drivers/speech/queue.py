@@ -62,6 +62,22 @@ class PushResult:
     dropped: list[Utterance] = field(default_factory=list)
 
 
+def cuts_playing(priority: Priority, current: Utterance) -> bool:
+    """A new spoken utterance of ``priority`` cuts ``current`` as it plays (the module's rules).
+
+    One predicate for the queue and for anyone predicting it (the speech channel's timing
+    mirror): a prediction that disagrees with the queue times prompts for a speaker that
+    behaves otherwise.
+    """
+    if priority == Priority.SAFETY:
+        return current.priority > Priority.SAFETY
+    return (
+        priority in (Priority.TURN, Priority.ARRIVAL)
+        and current.priority == Priority.INFO
+        and current.say is not None
+    )
+
+
 class UtteranceQueue:
     """Priority queue with replacement and pre-emption rules (see the module docstring)."""
 
@@ -100,14 +116,7 @@ class UtteranceQueue:
         res.replaced = [u for u in self._items if stale(u)]
         self._items = [u for u in self._items if not stale(u)]
         self._add(item, res)
-        res.preempt = current is not None and (
-            (item.priority == Priority.SAFETY and current.priority > Priority.SAFETY)
-            or (
-                item.priority in (Priority.TURN, Priority.ARRIVAL)
-                and current.priority == Priority.INFO
-                and current.say is not None
-            )
-        )
+        res.preempt = current is not None and cuts_playing(item.priority, current)
         if (
             res.preempt
             and current is not None
