@@ -83,16 +83,15 @@ def arrival_due(c: GuideContext, t: float) -> bool:
             v = min(v, c.reaction.speed_mps)
         d = v * arrival_lead_s(c, t)
         need = c.probe.need_m(m.pos, p.body_radius_m)
-        if c.probe.run_m(m.pos, m.heading, need, d) >= d:
+        clear = c.probe.run_m(m.pos, m.heading, need, d) >= d
+        if clear:
             # a slow stop would still walk into nothing: time it for the stop they will most
-            # likely make, or the many who react faster than the slow case stop short (slow
-            # walkers in the office, "arrived" 2 m before the goal, standing 1.4 m short)
+            # likely make (a shorter walk, so clear too), or the many who react faster than
+            # the slow case stop short (slow walkers in the office, "arrived" 2 m before the
+            # goal, standing 1.4 m short)
             d = v * arrival_lead_s(c, t, typical=True)
         ux, uy = heading_vector(m.heading)
         stop_at = (m.pos[0] + ux * d, m.pos[1] + uy * d)
-        near = (
-            math.hypot(gx - stop_at[0], gy - stop_at[1]) <= p.arrival_radius_m
-            and c.probe.run_m(m.pos, m.heading, need, d) >= d
-        )
+        near = clear and math.hypot(gx - stop_at[0], gy - stop_at[1]) <= p.arrival_radius_m
     tr.arrive_run = tr.arrive_run + 1 if near else 0
     return tr.arrive_run >= p.arrival_confirm_fixes
