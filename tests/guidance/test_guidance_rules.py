@@ -99,6 +99,34 @@ def test_a_send_off_beside_something_waits_for_the_stand_point_to_settle():
     assert not orient.unsettled_near_something(c, 20.0 + 2.0 * c.p.stand_settle_s, (0.0, 0.0))
 
 
+def _standing_before_a_goal(goal_y: float) -> list[str]:
+    """What a user standing at (0, 0) facing north hears, the route ending at (0, goal_y) and a
+    table across the way 2.2 m ahead (a goal just inside a door, furniture beyond it)."""
+    g = Guide(GuidanceParams(), CAT, "en")
+    g.set_speech(FixedTiming())
+    g.set_clearance(lambda x, y: 2.2 - y)
+    g.on_fix(Fix(t=0.0, x_m=0.0, y_m=0.0, z_m=1.7, method="filter", valid=True, error_m=0.05))
+    g.on_heading(0.0, 0.0)
+    route = Route(t=0.0, goal="d", waypoints=((0.0, 0.0), (0.0, goal_y)), length_m=goal_y)
+    g.set_route(route, "Door", 0.0)
+    c = g.context
+    c.state = TripState.ORIENT
+    c.motion.on_feet(0.0, "standing")
+    out: list = []
+    orient.step(c, c.steer.quiet_until, out)  # once the trip's first words were heard
+    return [o.command for o in out]
+
+
+def test_a_walk_toward_a_near_goal_need_only_reach_it_not_the_whole_walk_off():
+    c = guide().context
+    walk = pacing.walk_off_m(c)
+    assert 2.2 - c.p.body_radius_m - c.p.safety_buffer_m < walk  # the table is nearer than a walk off
+    # the goal 1.5 m ahead: straight on reaches it before the table, and "arrived" stops them
+    assert _standing_before_a_goal(1.5) == ["go_straight"]
+    # beyond the table (the route goes on past it): no walk off that way, so no "go"
+    assert "go_straight" not in _standing_before_a_goal(6.0)
+
+
 def test_without_fixes_the_look_ahead_counts_the_walk_since_the_last_one():
     wall = {"y": 99.0}
     c = guide(clearance=lambda x, y: wall["y"] - y).context

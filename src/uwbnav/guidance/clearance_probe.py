@@ -20,6 +20,13 @@ RAY_STEP_M = 0.05
 SEARCH_STEP_DEG = 5.0
 
 Point = tuple[float, float]
+#: a walk's length: metres, or metres as a function of the bearing walked (degrees)
+Length = float | Callable[[float], float]
+
+
+def length_along(length_m: Length, bearing_deg: float) -> float:
+    """The walk ``length_m`` asks for along ``bearing_deg``."""
+    return length_m(bearing_deg) if callable(length_m) else length_m
 
 
 class ClearanceProbe:
@@ -72,14 +79,15 @@ class ClearanceProbe:
         p: Point,
         desired_deg: float,
         need_m: float,
-        length_m: float,
+        length_m: Length,
         *,
         spread_deg: float,
         max_off_deg: float,
     ) -> float | None:
         """The bearing nearest ``desired_deg`` whose walk of ``length_m`` stays clear across the spread.
 
-        ``None`` when there is none within ``max_off_deg`` of it.
+        ``length_m`` may depend on the bearing (a walk toward a goal nearer than the usual
+        walk needs only reach it). ``None`` when there is none within ``max_off_deg`` of it.
         """
         if self.clearance is None:
             return wrap360(desired_deg)
@@ -90,7 +98,8 @@ class ClearanceProbe:
                 if k == 0
                 else (desired_deg - k * SEARCH_STEP_DEG, desired_deg + k * SEARCH_STEP_DEG)
             ):
-                if self.run_m(p, b, need_m, length_m, spread_deg) >= length_m:
+                want = length_along(length_m, b)
+                if self.run_m(p, b, need_m, want, spread_deg) >= want:
                     return wrap360(b)
             k += 1
         return None
@@ -111,7 +120,7 @@ class ClearanceProbe:
         p: Point,
         desired_deg: float,
         need_m: float,
-        length_m: float,
+        length_m: Length,
         *,
         spread_deg: float,
         max_off_deg: float,
@@ -131,7 +140,8 @@ class ClearanceProbe:
             return first
 
         def ok(b: float) -> bool:
-            return self.run_m(p, b, need_m, length_m, spread_deg) >= length_m
+            want = length_along(length_m, b)
+            return self.run_m(p, b, need_m, want, spread_deg) >= want
 
         lo = hi = 0.0
         while lo > -180.0 and ok(first + lo - SEARCH_STEP_DEG):

@@ -521,6 +521,17 @@ class GuidanceParams:
         30.0,
         "the look-ahead checks this many seconds of walking at the person's pace: beyond the longest stop distance (2–3 s) with room for the route's own prompts.",
     )
+    goal_walk_share: float = tunable(
+        0.5,
+        "",
+        0.0,
+        1.0,
+        "near the end of the route, a standing user sent along a line that passes within this share of the "
+        "arrival radius of the goal needs a clear walk only to the line's point nearest the goal, "
+        "not the whole walk off: 'arrived' stops them first. A goal just inside a doorway with "
+        "furniture beyond it (a meeting room) otherwise offers no way clear for the walk off, and "
+        "people were turned to and fro in front of the door until the trip timed out.",
+    )
     arrival_speed_cap_mps: float = tunable(
         1.5,
         "m/s",

@@ -16,7 +16,7 @@ from uwbnav.guidance.deviation import ROTATE_LEFT, ROTATE_RIGHT, SLIGHT_LEFT, SL
 from uwbnav.guidance.rules.context import GuideContext, Out
 from uwbnav.guidance.rules.pacing import MOST_RELAXED, least_rotation_deg, relax_level, walk_off_m
 from uwbnav.guidance.rules.prompts import nudge, send_off, turn_prompt
-from uwbnav.guidance.rules.ways import fan_clear, far_way, go_need_m, safe_bearing
+from uwbnav.guidance.rules.ways import fan_clear, far_way, go_need_m, safe_bearing, walk_needed_m
 from uwbnav.guidance.trip_state import TripState
 
 
@@ -40,15 +40,19 @@ def step(c: GuideContext, t: float, out: list[Out]) -> None:
     # after a try that found no way, the heading's own spread is trusted (it is measured)
     spread = p.go_spread_deg if st.orient_tries < 1 else 0.0
 
+    def walk_for(b: float) -> float:
+        return walk_needed_m(c, pos, b, walk)
+
     def clear(b: float) -> bool:
-        return c.probe.run_m(pos, b, need, walk, spread) >= walk
+        want = walk_for(b)
+        return c.probe.run_m(pos, b, need, want, spread) >= want
 
     route_way = safe_bearing(c, pos, far_way(c, pos))
     way = c.probe.centred_way(
         pos,
         route_way,
         need,
-        walk,
+        walk_for,
         spread_deg=spread,
         max_off_deg=p.search_deg,
         margin_deg=p.turn_error_deg,
@@ -77,7 +81,7 @@ def step(c: GuideContext, t: float, out: list[Out]) -> None:
         if st.orient_tries < 2
         else (p.slight_typical_min_deg, p.slight_typical_max_deg)
     )
-    if abs(dev) <= p.standing_slight_deg and fan_clear(c, pos, h, sign, need, walk, read):
+    if abs(dev) <= p.standing_slight_deg and fan_clear(c, pos, h, sign, need, walk_for, read):
         nudge(c, t, out, SLIGHT_RIGHT if sign > 0 else SLIGHT_LEFT)
         return
     # 3. a turn on the spot ended by the chime. It cannot be ended sooner than the person's

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 
-from uwbnav.frames import bearing_deg
-from uwbnav.guidance.clearance_probe import SEARCH_STEP_DEG
+from uwbnav.frames import bearing_deg, heading_vector
+from uwbnav.guidance.clearance_probe import SEARCH_STEP_DEG, Length, length_along
 from uwbnav.guidance.rules.context import GuideContext
 from uwbnav.guidance.rules.pacing import pace_mps, relax_level
 
@@ -76,7 +76,7 @@ def fan_clear(
     heading: float,
     sign: int,
     need: float,
-    walk: float,
+    walk: Length,
     read_deg: tuple[float, float],
 ) -> bool:
     """Every heading a turn of ``read_deg`` (toward ``sign``) may leave the user on is clear.
@@ -87,7 +87,31 @@ def fan_clear(
     lo, hi = read_deg
     a = lo
     while a <= hi + 1e-9:  # the fan is the spread: each of its rays exactly
-        if c.probe.run_m(pos, heading + sign * a, need, walk) < walk:
+        b = heading + sign * a
+        want = length_along(walk, b)
+        if c.probe.run_m(pos, b, need, want) < want:
             return False
         a += SEARCH_STEP_DEG
     return True
+
+
+def walk_needed_m(c: GuideContext, pos: tuple[float, float], bearing: float, walk: float) -> float:
+    """The clear walk a send-off along ``bearing`` from ``pos`` needs: ``walk``, or less toward the goal.
+
+    Near the end of the route (the goal within ``walk`` plus the arrival radius along it), a
+    line that passes within ``goal_walk_share`` of the arrival radius of
+    the goal needs to be clear only up to its point nearest the goal (at least ``go_min_m``):
+    "arrived" is said so that the person stops inside the radius, before that point, and the
+    look-ahead counts furniture beyond the goal as the route's while arrival can still stop
+    them. A goal just inside a door with a table beyond it had no way clear for the whole walk
+    off, and people stood in front of the door being turned to and fro.
+    """
+    g, p = c.geom, c.p
+    if g.length_m - c.trip.s > walk + p.arrival_radius_m:
+        return walk
+    ux, uy = heading_vector(bearing)
+    gx, gy = g.goal[0] - pos[0], g.goal[1] - pos[1]
+    along = gx * ux + gy * uy
+    if along <= 0.0 or abs(gx * uy - gy * ux) > p.goal_walk_share * p.arrival_radius_m:
+        return walk
+    return min(walk, max(p.go_min_m, along))
