@@ -127,6 +127,18 @@ def test_a_walk_toward_a_near_goal_need_only_reach_it_not_the_whole_walk_off():
     assert "go_straight" not in _standing_before_a_goal(6.0)
 
 
+def test_boxed_in_with_nothing_clear_toward_the_route_the_way_out_is_back():
+    # walls 0.6 m ahead and to both sides, the route straight ahead (north): only south is clear
+    c = guide(clearance=lambda x, y: min(0.6 - y, 0.6 - x, 0.6 + x)).context
+    c.state = TripState.ORIENT
+    c.motion.on_feet(0.0, "standing")
+    out: list = []
+    orient.step(c, c.steer.quiet_until, out)
+    assert [o.command for o in out] in (["rotate_left"], ["rotate_right"])
+    assert c.steer.watch is not None
+    assert abs(c.steer.watch.target_deg - 180.0) <= 10.0  # turned round, not to and fro
+
+
 def test_without_fixes_the_look_ahead_counts_the_walk_since_the_last_one():
     wall = {"y": 99.0}
     c = guide(clearance=lambda x, y: wall["y"] - y).context

@@ -65,7 +65,21 @@ def step(c: GuideContext, t: float, out: list[Out]) -> None:
             st.orient_tries = (level + 1) * p.relax_every
             step(c, t, out)
             return
-        way = route_way
+        # nothing toward the route is clear even for the shortest walk off (a spot boxed in
+        # beside a chair): turning toward it again finds nothing, and people were turned to
+        # and fro there until the trip timed out. The way out is then wherever there is room,
+        # back if need be; the route is planned afresh from where that walk ends.
+        way = c.probe.centred_way(
+            pos,
+            route_way,
+            need,
+            walk_for,
+            spread_deg=spread,
+            max_off_deg=180.0,
+            margin_deg=p.turn_error_deg,
+        )
+        if way is None:
+            way = route_way
     dev = deviation_deg(way, h)
     sign = 1 if dev > 0 else -1
     # 1. facing the way, or near enough that walking corrections take the rest: off they go
