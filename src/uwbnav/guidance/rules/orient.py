@@ -48,15 +48,19 @@ def step(c: GuideContext, t: float, out: list[Out]) -> None:
         return c.probe.run_m(pos, b, need, want, spread) >= want
 
     route_way = safe_bearing(c, pos, far_way(c, pos))
-    way = c.probe.centred_way(
-        pos,
-        route_way,
-        need,
-        walk_for,
-        spread_deg=spread,
-        max_off_deg=p.search_deg,
-        margin_deg=p.turn_error_deg,
-    )
+
+    def centred(max_off_deg: float) -> float | None:
+        return c.probe.centred_way(
+            pos,
+            route_way,
+            need,
+            walk_for,
+            spread_deg=spread,
+            max_off_deg=max_off_deg,
+            margin_deg=p.turn_error_deg,
+        )
+
+    way = centred(p.search_deg)
     if way is None:
         # nothing within the search is clear at this level of relaxation, so turning cannot
         # find a way that the next tries would not also miss: relax now instead of after them
@@ -68,16 +72,9 @@ def step(c: GuideContext, t: float, out: list[Out]) -> None:
         # nothing toward the route is clear even for the shortest walk off (a spot boxed in
         # beside a chair): turning toward it again finds nothing, and people were turned to
         # and fro there until the trip timed out. The way out is then wherever there is room,
-        # back if need be; the route is planned afresh from where that walk ends.
-        way = c.probe.centred_way(
-            pos,
-            route_way,
-            need,
-            walk_for,
-            spread_deg=spread,
-            max_off_deg=180.0,
-            margin_deg=p.turn_error_deg,
-        )
+        # back if need be; the route's way is looked for again from where that walk ends (and
+        # a walk off the route beyond off_route_m has it planned afresh).
+        way = centred(180.0)
         if way is None:
             way = route_way
     dev = deviation_deg(way, h)
