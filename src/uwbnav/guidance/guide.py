@@ -48,7 +48,7 @@ from uwbnav.guidance.rules.notices import flush_info
 from uwbnav.guidance.rules.pacing import pace_mps, walk_off_m
 from uwbnav.guidance.rules.progress import track_progress, update_progress
 from uwbnav.guidance.rules.prompts import halt as say_halt
-from uwbnav.guidance.rules.ways import go_need_m
+from uwbnav.guidance.rules.ways import go_need_m, walk_needed_m
 from uwbnav.guidance.trip_state import TripState
 from uwbnav.guidance.voice import ARRIVAL_TONE, PRIORITIES, STOP_TONE, SpeechTiming, Voice, clock_of
 from uwbnav.records import Fix, Route, Say
@@ -214,7 +214,7 @@ class Guide:
             m = c.motion
             pos = m.stand_xy or m.pos
             if go is not None and pos is not None and m.heading is not None:
-                walk_m = walk_off_m(c)
+                walk_m = walk_needed_m(c, pos, m.heading, walk_off_m(c))
                 if c.probe.run_m(pos, m.heading, go_need_m(c, pos), walk_m) < walk_m:
                     say_halt(c, t, out)
                     check_health(c, t, out)
