@@ -62,4 +62,6 @@ def test_a_walk_may_ask_for_a_different_length_along_each_bearing():
     assert probe.bearing_with_run((0.0, 0.0), 0.0, 0.2, 3.0, spread_deg=0.0, max_off_deg=90.0) != 0.0
     short_north = lambda b: 1.0 if abs(((b + 180.0) % 360.0) - 180.0) < 10.0 else 3.0  # noqa: E731
     assert length_along(short_north, 0.0) == 1.0 and length_along(3.0, 0.0) == 3.0
+    assert probe.walk_clear((0.0, 0.0), 0.0, 0.2, short_north)
+    assert not probe.walk_clear((0.0, 0.0), 0.0, 0.2, 3.0)
     assert probe.bearing_with_run((0.0, 0.0), 0.0, 0.2, short_north, spread_deg=0.0, max_off_deg=90.0) == 0.0

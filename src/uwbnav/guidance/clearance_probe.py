@@ -66,6 +66,13 @@ class ClearanceProbe:
                 d += RAY_STEP_M
         return max(0.0, run)
 
+    def walk_clear(
+        self, p: Point, bearing_deg: float, need_m: float, length_m: Length, spread_deg: float = 0.0
+    ) -> bool:
+        """True when the walk ``length_m`` asks for along ``bearing_deg`` keeps ``need_m`` of room."""
+        want = length_along(length_m, bearing_deg)
+        return self.run_m(p, bearing_deg, need_m, want, spread_deg) >= want
+
     def need_m(self, p: Point, want_m: float) -> float:
         """The room to keep from ``p``: ``want_m``, or a little less than ``p`` itself has.
 
@@ -98,8 +105,7 @@ class ClearanceProbe:
                 if k == 0
                 else (desired_deg - k * SEARCH_STEP_DEG, desired_deg + k * SEARCH_STEP_DEG)
             ):
-                want = length_along(length_m, b)
-                if self.run_m(p, b, need_m, want, spread_deg) >= want:
+                if self.walk_clear(p, b, need_m, length_m, spread_deg):
                     return wrap360(b)
             k += 1
         return None
@@ -140,8 +146,7 @@ class ClearanceProbe:
             return first
 
         def ok(b: float) -> bool:
-            want = length_along(length_m, b)
-            return self.run_m(p, b, need_m, want, spread_deg) >= want
+            return self.walk_clear(p, b, need_m, length_m, spread_deg)
 
         lo = hi = 0.0
         while lo > -180.0 and ok(first + lo - SEARCH_STEP_DEG):

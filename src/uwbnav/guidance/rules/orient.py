@@ -44,8 +44,7 @@ def step(c: GuideContext, t: float, out: list[Out]) -> None:
         return walk_needed_m(c, pos, b, walk)
 
     def clear(b: float) -> bool:
-        want = walk_for(b)
-        return c.probe.run_m(pos, b, need, want, spread) >= want
+        return c.probe.walk_clear(pos, b, need, walk_for, spread)
 
     route_way = safe_bearing(c, pos, far_way(c, pos))
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from uwbnav.frames import bearing_deg, heading_vector
-from uwbnav.guidance.clearance_probe import SEARCH_STEP_DEG, Length, length_along
+from uwbnav.guidance.clearance_probe import SEARCH_STEP_DEG, Length
 from uwbnav.guidance.rules.context import GuideContext
 from uwbnav.guidance.rules.pacing import pace_mps, relax_level
 
@@ -87,9 +87,7 @@ def fan_clear(
     lo, hi = read_deg
     a = lo
     while a <= hi + 1e-9:  # the fan is the spread: each of its rays exactly
-        b = heading + sign * a
-        want = length_along(walk, b)
-        if c.probe.run_m(pos, b, need, want) < want:
+        if not c.probe.walk_clear(pos, heading + sign * a, need, walk):
             return False
         a += SEARCH_STEP_DEG
     return True
@@ -99,8 +97,8 @@ def walk_needed_m(c: GuideContext, pos: tuple[float, float], bearing: float, wal
     """The clear walk a send-off along ``bearing`` from ``pos`` needs: ``walk``, or less toward the goal.
 
     Near the end of the route (the goal within ``walk`` plus the arrival radius along it), a
-    line that passes within ``goal_walk_share`` of the arrival radius of
-    the goal needs to be clear only up to its point nearest the goal (at least ``go_min_m``):
+    line that passes within ``goal_walk_share`` of the arrival radius of the goal needs to be
+    clear only up to its point nearest the goal (at least ``go_min_m``):
     "arrived" is said so that the person stops inside the radius, before that point, and the
     look-ahead counts furniture beyond the goal as the route's while arrival can still stop
     them. A goal just inside a door with a table beyond it had no way clear for the whole walk
