@@ -86,6 +86,21 @@ class Walk:
 
 
 # -- trip start ---------------------------------------------------------------------------------
+def test_a_person_before_a_goal_with_a_table_beyond_it_is_sent_to_it_and_told_arrived():
+    # the goal 1.5 m ahead, a table across the way 2.4 m ahead: straight on is short of the
+    # whole walk off (only the ways along the table have it), but the walk to the goal is
+    # clear: they are sent to it, not turned away from it, and told they arrived
+    route = Route(t=0.0, goal="room", waypoints=((0.0, 0.0), (0.0, 1.5)), length_m=1.5)
+    g, out = start(route=route, heading=0.0, clearance=lambda x, y: 2.4 - y)
+    assert says(out) == ["go_straight"]
+    w = Walk(g).run(6.0, lambda t: (0.0, min(1.1, 0.8 * max(0.0, t - 1.5))), 0.0)
+    heard = [s.command for s in w.says()]
+    assert heard[-2:] == ["arrived", "arrived"]  # the earcon, then the words
+    # until their pace is known, a brisk walker's stop on "arrived" might not land short of
+    # the table: the alert may come first, never a turn
+    assert set(heard[:-2]) <= {"stop"}
+
+
 def test_facing_the_way_the_trip_starts_with_go_straight_and_the_notice_waits_for_the_walk():
     g, out = start(heading=0.0)
     assert says(out) == ["go_straight"]  # the direction first; nothing delays it
