@@ -215,7 +215,7 @@ class Guide:
             pos = m.stand_xy or m.pos
             if go is not None and pos is not None and m.heading is not None:
                 walk_m = walk_needed_m(c, pos, m.heading, walk_off_m(c))
-                if c.probe.run_m(pos, m.heading, go_need_m(c, pos), walk_m) < walk_m:
+                if not c.probe.walk_clear(pos, m.heading, go_need_m(c, pos), walk_m):
                     say_halt(c, t, out)
                     check_health(c, t, out)
                     return out

@@ -17,8 +17,8 @@ def flush_info(c: GuideContext, t: float, out: list[Out]) -> None:
     The speaker plays one phrase at a time: a notice playing when a corner's turn or a
     correction is due would delay it by its whole length (and "arrived", which cuts it). So a
     notice waits for a walk with no corner, no goal and nothing ahead for its airtime plus a
-    prompt's; one not said within
-    :attr:`GuidanceParams.info_max_wait_s` is dropped (it was news then, not now).
+    prompt's; one not said within :attr:`GuidanceParams.info_max_wait_s` is dropped (it was
+    news then, not now).
     """
     tr = c.trip
     if tr.pending_info is None:

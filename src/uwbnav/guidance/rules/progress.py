@@ -83,7 +83,7 @@ def arrival_due(c: GuideContext, t: float) -> bool:
             v = min(v, c.reaction.speed_mps)
         d = v * arrival_lead_s(c, t)
         need = c.probe.need_m(m.pos, p.body_radius_m)
-        clear = c.probe.run_m(m.pos, m.heading, need, d) >= d
+        clear = c.probe.walk_clear(m.pos, m.heading, need, d)
         if clear:
             # a slow stop would still walk into nothing: time it for the stop they will most
             # likely make (a shorter walk, so clear too), or the many who react faster than

@@ -133,7 +133,7 @@ def corner(c: GuideContext, t: float, out: list[Out]) -> bool:
     on_spot = cmd == rotate or (
         abs(dev) >= least_rotation_deg(c) - p.walk_on_deg
         and not walking_turn_clear(c, corner_xy, m.heading, dev, to_goal)
-        and c.probe.run_m(corner_xy, target, go_need_m(c, corner_xy), walk) >= walk
+        and c.probe.walk_clear(corner_xy, target, go_need_m(c, corner_xy), walk)
     )
     if not (spot_due if on_spot else walk_due):
         return False

@@ -98,10 +98,9 @@ def walk_needed_m(c: GuideContext, pos: tuple[float, float], bearing: float, wal
 
     Near the end of the route (the goal within ``walk`` plus the arrival radius along it), a
     line that passes within ``goal_walk_share`` of the arrival radius of the goal needs to be
-    clear only up to its point nearest the goal (at least ``go_min_m``):
-    "arrived" is said so that the person stops inside the radius, before that point, and the
-    look-ahead counts furniture beyond the goal as the route's while arrival can still stop
-    them. A goal just inside a door with a table beyond it had no way clear for the whole walk
+    clear only up to its point nearest the goal (at least ``go_min_m``): "arrived" is said so
+    that the person stops inside the radius, before that point, and the look-ahead counts
+    furniture beyond the goal as the route's while arrival can still stop them. A goal just inside a door with a table beyond it had no way clear for the whole walk
     off, and people stood in front of the door being turned to and fro.
     """
     g, p = c.geom, c.p
