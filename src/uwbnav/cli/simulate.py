@@ -72,6 +72,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "succeed or fail, and whether that split is more than chance; time, Stop.s and prompts "
         "on the trips both arrive in)",
     )
+    p.add_argument(
+        "--ideal-fixes",
+        type=float,
+        nargs="?",
+        const=0.0,
+        default=None,
+        metavar="LAG_S",
+        help="measure what positioning costs: the guide is told the walker's true position (LAG_S "
+        "seconds late, default 0) instead of the positioner's fixes (docs/simulation.md)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=run)
 
@@ -89,6 +99,10 @@ def run(args: argparse.Namespace) -> int:
     checks.in_range("--trials", args.trials, 1, MAX_TRIALS)
     if args.workers is not None:
         checks.in_range("--workers", args.workers, 1, MAX_WORKERS)
+    if args.ideal_fixes is not None:
+        from uwbnav.sim.ideal_fixes import MAX_LAG_S
+
+        checks.in_range("--ideal-fixes", args.ideal_fixes, 0.0, MAX_LAG_S, "s")
     checks.in_range("--plot-count", args.plot_count, 0, MAX_PLOT_COUNT)
     if args.plot:
         checks.output_dir("--plot", args.plot)
@@ -113,6 +127,7 @@ def run(args: argparse.Namespace) -> int:
         workers=args.workers,
         progress=lambda r: bar.update(r.success),
         person=args.person,
+        ideal_fixes_lag_s=args.ideal_fixes,
     )
     d = summary.to_dict()
     from uwbnav.sim.fix_quality import BATCH_FIGURES, fix_quality
@@ -135,6 +150,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"  mean time     {d['mean_time_s']:.1f} s")
     print(f"  path ratio    {d['path_ratio']:.3f} (walked / optimal, successful trips)")
     print(f"  person        {d['person']}")
+    if d["fixes"] == "ideal":
+        print(f"  fixes         ideal (the true position, {d['ideal_fixes_lag_s']:g} s late)")
     print(f"  prompts / m   {d['prompts_per_m']:.2f} (median, successful trips)")
     print(f"  stops / trip  {d['stops_per_trip']:.2f}   time / own walk {d['time_ratio']:.2f} (median)")
     if d["scenario"] == "rearranged":

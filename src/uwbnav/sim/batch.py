@@ -34,8 +34,9 @@ def trial_specs(
     map_path: str,
     config_path: str | None = None,
     person: str = "default",
+    ideal_fixes_lag_s: float | None = None,
 ) -> list[TrialSpec]:
-    """The specs of a batch, in order."""
+    """The specs of a batch, in order (``ideal_fixes_lag_s``: see :mod:`uwbnav.sim.ideal_fixes`)."""
     if scenario not in SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; choose from {', '.join(SCENARIOS)}")
     if trials < 1:
@@ -44,7 +45,15 @@ def trial_specs(
     for i in range(trials):
         update = "none" if scenario == "static" else ("before" if i % 2 == 0 else "during")
         specs.append(
-            TrialSpec(seed * SEED_STRIDE + i, map_path, scenario, update, config_path, person=person)
+            TrialSpec(
+                seed * SEED_STRIDE + i,
+                map_path,
+                scenario,
+                update,
+                config_path,
+                person=person,
+                ideal_fixes_lag_s=ideal_fixes_lag_s,
+            )
         )
     return specs
 
@@ -59,6 +68,7 @@ class BatchSummary:
     wall_s: float = 0.0
     person: str = "default"
     map_name: str = ""
+    ideal_fixes_lag_s: float | None = None  # None: the product's fixes (sim/ideal_fixes.py)
 
     @property
     def trials(self) -> int:
@@ -97,6 +107,9 @@ class BatchSummary:
             # issue-12 figures, over successful trips: how chatty and how slow guidance is
             "person": self.person,
             "map": self.map_name,
+            # what the guide was told of where the person is: the product's fixes, or ideal ones
+            "fixes": "positioner" if self.ideal_fixes_lag_s is None else "ideal",
+            "ideal_fixes_lag_s": self.ideal_fixes_lag_s,
             "prompts_per_m": round(
                 _median([r.prompts_per_m for r in ok if math.isfinite(r.prompts_per_m)]), 3
             ),
@@ -184,14 +197,19 @@ def run_batch(
     workers: int | None = None,
     progress: Callable[[TrialResult], None] | None = None,
     person: str = "default",
+    ideal_fixes_lag_s: float | None = None,
 ) -> BatchSummary:
-    """Run a batch of trips; ``progress`` is called once per finished trial (in trial order)."""
+    """Run a batch of trips; ``progress`` is called once per finished trial (in trial order).
+
+    ``ideal_fixes_lag_s``: None for the product's fixes, else ideal ones that many seconds late
+    (:mod:`uwbnav.sim.ideal_fixes`).
+    """
     import time
 
     from uwbnav.sim.trial import bundled_map
 
     mp = str(map_path) if map_path else str(bundled_map("lab"))
-    specs = trial_specs(scenario, trials, seed, mp, config_path, person)
+    specs = trial_specs(scenario, trials, seed, mp, config_path, person, ideal_fixes_lag_s)
     n = workers if workers is not None else default_workers()
     t0 = time.monotonic()
     results: list[TrialResult] = []
@@ -209,7 +227,9 @@ def run_batch(
                     progress(r)
     from pathlib import Path
 
-    return BatchSummary(scenario, seed, results, time.monotonic() - t0, person, Path(mp).stem)
+    return BatchSummary(
+        scenario, seed, results, time.monotonic() - t0, person, Path(mp).stem, ideal_fixes_lag_s
+    )
 
 
 def _run_light(spec: TrialSpec) -> TrialResult:

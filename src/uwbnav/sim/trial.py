@@ -86,6 +86,9 @@ class TrialSpec:
     calibrated: bool = True
     #: who walks: a preset of :mod:`uwbnav.sim.person`
     person: str = "default"
+    #: None: the product's fixes; a number: ideal ones, the walker's true position that many
+    #: seconds late (sim/ideal_fixes.py)
+    ideal_fixes_lag_s: float | None = None
 
 
 @dataclass
@@ -301,6 +304,10 @@ def run_trial(spec: TrialSpec, *, timeout_s: float | None = None) -> TrialResult
             installed = nav.positioner.calibration is not None
         if getattr(cfg.uwb, "anchor_select", "bridge") == "map":  # the bridge option (docs/positioning.md)
             world.anchor_request = lambda: nav.positioner.preferred_anchors()
+        if spec.ideal_fixes_lag_s is not None:
+            from uwbnav.sim.ideal_fixes import IdealFixes
+
+            nav.positioner = IdealFixes(nav.positioner, lambda: walker.xy, spec.ideal_fixes_lag_s)
         change: _MapChangePlan | None = None
         if spec.map_update == "during" and moved is not None:
             from uwbnav.daemon.mapwatch import MapWatcher
