@@ -57,16 +57,20 @@ def test_ideal_fixes_refuse_a_lag_out_of_range():
 
 
 def test_a_trip_with_ideal_fixes_steers_by_the_true_position():
-    r = run_trial(TrialSpec(1, LAB, ideal_fixes_lag_s=0.0))
-    ts = [q[0] for q in r.track]
-    assert r.fixes and all(valid for *_, valid in r.fixes)
-    worst = 0.0
-    for t, x, y, _ in r.fixes:
-        j = min(bisect.bisect_left(ts, t), len(ts) - 1)
-        worst = max(worst, math.hypot(x - r.track[j][1], y - r.track[j][2]))
-    assert worst < 0.15  # the truth, at the simulation's own step
-    product = run_trial(TrialSpec(1, LAB))
-    assert any(not valid for *_, valid in product.fixes) or product.fixes != r.fixes
+    def errors(r):
+        ts = [q[0] for q in r.track]
+        out = []
+        for t, x, y, _ in r.fixes:
+            j = min(bisect.bisect_left(ts, t), len(ts) - 1)
+            out.append(math.hypot(x - r.track[j][1], y - r.track[j][2]))
+        return sorted(out)
+
+    ideal = run_trial(TrialSpec(1, LAB, ideal_fixes_lag_s=0.0))
+    assert ideal.fixes and all(valid for *_, valid in ideal.fixes)
+    assert max(errors(ideal)) < 0.15  # the truth, at the simulation's own step
+    product = errors(run_trial(TrialSpec(1, LAB)))
+    got = errors(ideal)
+    assert got[len(got) // 2] < product[len(product) // 2]  # closer than the positioner's
 
 
 def test_a_batch_with_ideal_fixes_says_so():
