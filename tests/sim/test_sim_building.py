@@ -57,8 +57,8 @@ def test_fix_quality_counts_coverage_errors_and_fixes_in_walls():
     g[:, 10] = True  # a wall at x = 1.0..1.1
     world = Occupancy(g, 0.1)
     track = [(0.0, 0.5, 0.5, 90.0), (10.0, 0.5, 0.5, 90.0)]
-    fixes = [(t * 0.5, 0.5 + (0.1 if t % 2 else 0.0), 0.5, t < 16) for t in range(20)]
-    fixes.append((9.9, 1.05, 0.5, True))  # valid, inside the wall
+    fixes = [(t * 0.5, 0.5 + (0.1 if t % 2 else 0.0), 0.5, t < 16, 0.1) for t in range(20)]
+    fixes.append((9.9, 1.05, 0.5, True, 0.1))  # valid, inside the wall
     q = fix_quality([_Trip(fixes, track, world)])
     assert q["trips"] == 1 and q["valid_fixes"] == 17
     assert q["in_wall"] == 1 and q["in_furniture"] == 0
@@ -66,14 +66,30 @@ def test_fix_quality_counts_coverage_errors_and_fixes_in_walls():
     assert 0.75 < q["coverage"] < 0.9
 
 
+def test_fix_quality_says_whether_the_fixes_own_error_estimates_are_honest():
+    world = Occupancy(np.zeros((20, 20), dtype=bool), 0.1)
+    track = [(0.0, 0.5, 0.5, 90.0), (100.0, 0.5, 0.5, 90.0)]
+    rng = np.random.default_rng(4)
+    # A 2-D Gaussian error of 0.05 m per axis: radial RMS 0.0707 m.
+    err = rng.normal(0.0, 0.05, size=(4000, 2))
+    honest = [(0.02 * k, 0.5 + ex, 0.5 + ey, True, 0.0707) for k, (ex, ey) in enumerate(err)]
+    q = fix_quality([_Trip(honest, track, world)])
+    assert math.isclose(q["error_over_sigma"], 1.0, abs_tol=0.05)
+    assert 0.58 < q["within_sigma"] < 0.68 and q["within_2sigma"] > 0.96
+    assert math.isclose(q["sigma_p50_m"], 0.0707, abs_tol=1e-6)
+    inflated = [(t, x, y, v, 3.0 * s) for t, x, y, v, s in honest]
+    q = fix_quality([_Trip(inflated, track, world)])
+    assert q["within_sigma"] > 0.99 and q["error_over_sigma"] < 0.4
+
+
 def test_a_trip_without_a_single_fix_counts_as_uncovered_not_as_missing():
     world = Occupancy(np.zeros((20, 20), dtype=bool), 0.1)
     track = [(0.0, 0.5, 0.5, 90.0), (10.0, 0.5, 0.5, 90.0)]
-    good = [(0.5 * k, 0.5, 0.5, True) for k in range(21)]
+    good = [(0.5 * k, 0.5, 0.5, True, 0.1) for k in range(21)]
     q = fix_quality([_Trip(good, track, world), _Trip([], track, world)])
     assert q["no_fix_trips"] == 1
     assert math.isclose(q["coverage"], 0.5, abs_tol=1e-6)
-    far = [(0.5 * k, 0.5 + (0.7 if k == 5 else 0.0), 0.5, True) for k in range(21)]
+    far = [(0.5 * k, 0.5 + (0.7 if k == 5 else 0.0), 0.5, True, 0.1) for k in range(21)]
     q = fix_quality([_Trip(far, track, world)])
     assert q["over_0_6_m"] == 1 and q["trips_over_0_6_m"] == 1
 

@@ -60,13 +60,13 @@ def test_a_trip_with_ideal_fixes_steers_by_the_true_position():
     def errors(r):
         ts = [q[0] for q in r.track]
         out = []
-        for t, x, y, _ in r.fixes:
+        for t, x, y, *_ in r.fixes:
             j = min(bisect.bisect_left(ts, t), len(ts) - 1)
             out.append(math.hypot(x - r.track[j][1], y - r.track[j][2]))
         return sorted(out)
 
     ideal = run_trial(TrialSpec(1, LAB, ideal_fixes_lag_s=0.0))
-    assert ideal.fixes and all(valid for *_, valid in ideal.fixes)
+    assert ideal.fixes and all(valid for _, _, _, valid, _ in ideal.fixes)
     assert max(errors(ideal)) < 0.15  # the truth, at the simulation's own step
     product = errors(run_trial(TrialSpec(1, LAB)))
     got = errors(ideal)

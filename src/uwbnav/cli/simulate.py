@@ -165,6 +165,11 @@ def run(args: argparse.Namespace) -> int:
         f"{pq['error_p90_m']:.3f} m, max {pq['error_max_m']:.2f} m, {pq['over_0_6_m']} over 0.6 m, "
         f"{pq['in_wall']} in walls or off the map"
     )
+    print(
+        f"  fix 1σ        median {pq['sigma_p50_m']:.3f} m; {100 * pq['within_sigma']:.0f} % of valid fixes "
+        f"within it, {100 * pq['within_2sigma']:.0f} % within 2σ; RMS error / RMS 1σ "
+        f"{pq['error_over_sigma']:.2f} (honest: ~63 %, ~98 %, 1.0)"
+    )
     if d["failed_seeds"]:
         print(f"  failed seeds  {' '.join(str(s) for s in d['failed_seeds'][:20])}")
     if "paired" in d:

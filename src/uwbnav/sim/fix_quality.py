@@ -1,7 +1,8 @@
 """How good the daemon's fixes were on simulated trips: coverage, error of valid fixes, fixes in walls.
 
 Pure: takes :class:`uwbnav.sim.trial.TrialResult` objects (their ``track`` = (t, x, y,
-bearing) truth, ``fixes`` = (t, x, y, valid), ``world`` = the true room) and returns figures.
+bearing) truth, ``fixes`` = (t, x, y, valid, error_m), ``world`` = the true room) and returns
+figures.
 
 * **coverage**: the share of trip time with a valid fix: a moment is covered when the latest
   fix at or before it is valid and at most ``stale_s`` old (what guidance can act on). Counted
@@ -10,6 +11,12 @@ bearing) truth, ``fixes`` = (t, x, y, valid), ``world`` = the true room) and ret
   (``no_fix_trips``), not as missing.
 * **error** of valid fixes against the truth at the fix's time (the walker's track is linearly
   interpolated; it only has points while the walker moves, so a gap means standing still).
+* **honesty** of the valid fixes' own 1σ estimates (``error_m``, radial: √(σx² + σy²)):
+  ``sigma_p50_m``, the share of valid fixes within their 1σ and within 2σ, and
+  ``error_over_sigma`` = RMS error / RMS 1σ. An honest radial 1σ of a 2-D Gaussian error holds
+  ~63 % within it, ~98 % within twice it, and the ratio is 1; a 1σ three times the error holds
+  nearly all fixes within it and reads ~0.35. The guide's track and walk detection scale with
+  the 1σ, so an inflated one costs guidance as surely as a large error does.
 * **in_wall**: valid fixes inside a wall cell of the true room or off its grid; **in_furniture**:
   valid fixes inside furniture (a head can lean over a table edge, so this is not a failure by
   itself). Walls are the cells of full wall height (``Occupancy.height_m``), or every solid cell
@@ -69,14 +76,14 @@ def _cell_kind(world: Any, x: float, y: float) -> str:
 
 
 def _covered_s(
-    fixes: Sequence[tuple[float, float, float, bool]], t_start: float, t_end: float, stale_s: float
+    fixes: Sequence[tuple[float, float, float, bool, float]], t_start: float, t_end: float, stale_s: float
 ) -> tuple[float, float]:
     """(covered seconds, span seconds) of one trip between ``t_start`` and ``t_end``."""
     span = max(t_end - t_start, 0.0)
     covered = 0.0
     if not fixes:
         return (0.0, span)
-    for (t, _, _, valid), nxt in zip(fixes, [*fixes[1:], None], strict=True):
+    for (t, _, _, valid, _), nxt in zip(fixes, [*fixes[1:], None], strict=True):
         t_next = t_end if nxt is None else nxt[0]
         if valid and t_next > t:
             # [t, min(t_next, t + stale)] clipped to the counted span
@@ -89,8 +96,8 @@ def _covered_s(
 #: :func:`fix_quality` but the raw fix count.
 BATCH_FIGURES = (
     "trips", "valid_fixes", "coverage", "no_fix_trips", "error_mean_m", "error_p50_m",
-    "error_p90_m", "error_p99_m", "error_max_m", "over_0_6_m", "trips_over_0_6_m", "in_wall",
-    "in_furniture",
+    "error_p90_m", "error_p99_m", "error_max_m", "over_0_6_m", "trips_over_0_6_m", "sigma_p50_m",
+    "within_sigma", "within_2sigma", "error_over_sigma", "in_wall", "in_furniture",
 )  # fmt: skip
 
 
@@ -101,10 +108,12 @@ def fix_quality(
 
     Returns ``{"trips", "fixes", "valid_fixes", "coverage", "no_fix_trips", "error_mean_m",
     "error_p50_m", "error_p90_m", "error_p99_m", "error_max_m", "over_0_6_m", "trips_over_0_6_m",
-    "in_wall", "in_furniture"}`` (errors NaN without a valid fix; ``coverage`` is a share 0..1;
+    "sigma_p50_m", "within_sigma", "within_2sigma", "error_over_sigma", "in_wall", "in_furniture"}``
+    (errors NaN without a valid fix; ``coverage`` and the ``within_*`` are shares 0..1;
     ``over_0_6_m``: valid fixes more than 0.6 m off, and in how many trips).
     """
     errors: list[float] = []
+    sigmas: list[float] = []
     covered = span = 0.0
     n_trips = n_fixes = n_valid = in_wall = in_furn = no_fix = over = trips_over = 0
     for res in results:
@@ -121,12 +130,13 @@ def fix_quality(
         span += s
         world = getattr(res, "world", None)
         trip_over = 0
-        for t, x, y, valid in fixes:
+        for t, x, y, valid, sigma in fixes:
             if not valid:
                 continue
             n_valid += 1
             tx, ty = truth_xy(track, t)
             errors.append(math.hypot(x - tx, y - ty))
+            sigmas.append(sigma if math.isfinite(sigma) else math.inf)
             trip_over += errors[-1] > 0.6
             if world is not None:
                 kind = _cell_kind(world, x, y)
@@ -135,9 +145,17 @@ def fix_quality(
         over += trip_over
         trips_over += trip_over > 0
     e = np.asarray(errors, dtype=float)
+    s = np.asarray(sigmas, dtype=float)
 
     def q(v: float) -> float:
         return round(float(np.percentile(e, v)), 4) if e.size else math.nan
+
+    def share(v: np.ndarray) -> float:
+        return round(float(v.mean()), 4) if e.size else math.nan
+
+    finite = np.isfinite(s)
+    rms_sigma = float(np.sqrt(np.mean(s[finite] ** 2))) if finite.any() else math.nan
+    rms_error = float(np.sqrt(np.mean(e[finite] ** 2))) if finite.any() else math.nan
 
     return {
         "trips": n_trips,
@@ -152,6 +170,10 @@ def fix_quality(
         "error_max_m": round(float(e.max()), 4) if e.size else math.nan,
         "over_0_6_m": over,
         "trips_over_0_6_m": trips_over,
+        "sigma_p50_m": round(float(np.median(s)), 4) if e.size else math.nan,
+        "within_sigma": share(e <= s),
+        "within_2sigma": share(e <= 2.0 * s),
+        "error_over_sigma": round(rms_error / rms_sigma, 3) if rms_sigma > 0 else math.nan,
         "in_wall": in_wall,
         "in_furniture": in_furn,
     }
@@ -170,7 +192,7 @@ class ScriptedWalk:
 
     seed: int
     track: list[tuple[float, float, float, float]]
-    fixes: list[tuple[float, float, float, bool]]
+    fixes: list[tuple[float, float, float, bool, float]]
     world: Any
     walked_m: float
     update_s: list[float] = field(default_factory=list)
@@ -271,7 +293,7 @@ def scripted_walk(
     heading_offset = float(cfg.imu.heading_offset_deg)
     t_end = truth[-1][0]
     ts = np.array([p[0] for p in truth])
-    fixes: list[tuple[float, float, float, bool]] = []
+    fixes: list[tuple[float, float, float, bool, float]] = []
     times: list[float] = []
     next_req = -math.inf
     imu = Imu(ImuParams(), rng_imu, heading_offset_deg=heading_offset)
@@ -295,7 +317,7 @@ def scripted_walk(
         f = pos.update(rec)
         times.append(time.perf_counter() - c0)
         if f is not None:
-            fixes.append((f.t, f.x_m, f.y_m, f.valid))
+            fixes.append((f.t, f.x_m, f.y_m, f.valid, f.error_m))
     track = [p for p in truth if p[0] >= 2.0 - 1e-9] or truth
     # The standing part counts as truth too: hold the start point from t = 0.
     track = [(0.0, truth[0][1], truth[0][2], truth[0][3]), *track]

@@ -190,7 +190,7 @@ def draw_trial(result: TrialResult) -> Any:
             )
         )
     if result.fixes:
-        f = np.array([(x, y) for _, x, y, v in result.fixes if v])
+        f = np.array([(x, y) for _, x, y, v, _ in result.fixes if v])
         if len(f):
             ax.plot(f[:, 0], f[:, 1], ".", color="tab:cyan", ms=2, alpha=0.6, label="estimated")
     for i, r in enumerate(result.routes):

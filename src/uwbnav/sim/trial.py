@@ -111,7 +111,8 @@ class TrialResult:
     arrival_error_m: float | None
     says: list[Spoken] = field(default_factory=list)
     track: list[tuple[float, float, float, float]] = field(default_factory=list)  # t, x, y, bearing
-    fixes: list[tuple[float, float, float, bool]] = field(default_factory=list)  # t, x, y, valid
+    #: t, x, y, valid, error_m (the fix's own 1σ estimate)
+    fixes: list[tuple[float, float, float, bool, float]] = field(default_factory=list)
     routes: list[Route] = field(default_factory=list)
     statuses: list[Status] = field(default_factory=list)
     map_changed_t: float | None = None
@@ -403,7 +404,7 @@ def _run(
     walker = world.walker
     dest = trip.destination
     says: list[Spoken] = []
-    fixes: list[tuple[float, float, float, bool]] = []
+    fixes: list[tuple[float, float, float, bool, float]] = []
     routes: list[Route] = []
     statuses: list[Status] = []
     est: list[tuple[float, float] | None] = [None]
@@ -411,7 +412,7 @@ def _run(
     def handle(outs: list[Any]) -> None:
         for o in outs:
             if isinstance(o, Fix):
-                fixes.append((o.t, o.x_m, o.y_m, o.valid))
+                fixes.append((o.t, o.x_m, o.y_m, o.valid, o.error_m))
                 if o.valid:
                     est[0] = (o.x_m, o.y_m)
             elif isinstance(o, Say):
