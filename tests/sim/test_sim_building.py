@@ -147,3 +147,16 @@ def test_a_wearer_where_the_ranges_only_track_is_trapped_at_a_wall_gets_valid_fi
     longest_gap = max(b - a for a, b in itertools.pairwise(valid_t))
     assert longest_gap < 20.0
     assert r.outcome == "arrived"
+
+
+def test_the_fixes_own_1sigma_is_honest_on_simulated_trips():
+    # The particle cloud's spread is the fix's 1σ: neither three times the error (which held
+    # nearly every fix within it and slowed the guide's track and walk detection) nor too small.
+    from uwbnav.sim.trial import TrialSpec, bundled_map, run_trial
+
+    lab = str(bundled_map("lab"))
+    q = fix_quality([run_trial(TrialSpec(seed, lab)) for seed in (1, 3)])
+    assert q["valid_fixes"] > 300
+    assert 0.5 <= q["error_over_sigma"] <= 1.5
+    assert q["within_2sigma"] >= 0.9
+    assert q["within_sigma"] <= 0.95

@@ -46,8 +46,13 @@ STAND_MIN_FIXES = 3
 #: scatters ~0.1 m, a slow walker covers 0.35 m)
 MOVED_M = 0.25
 MOVE_BASELINE_S = 1.2
-#: ... and more than this many times the fixes' error estimate
-SCATTER_SIGMAS = 2.5
+#: ... and more than this many times the fixes' error estimate. With a map their 1σ is the
+#: particle cloud's spread, honest (real RMS error ~0.8 of it; docs/positioning.md): a standing
+#: wearer's clinic fixes move 0.13 m in 1.2 s at p90, 0.32 m at p99, at a 1σ of 0.13 m. With it
+#: (clinic 100 trips s0 + s1, default + stress person; arrivals / collisions of 400): 2.5 gave
+#: 198 / 105 (the stress person's collisions 28 -> 39 and 32 -> 39), 3.5 gives 207 / 80; against
+#: the old 2.5 x a 1σ 2-3x the error, over ten batches on three maps: 932 / 159 against 939 / 165
+SCATTER_SIGMAS = 3.5
 #: walking moves the body within this of the way the head faces (people glance aside)
 AHEAD_DEG = 70.0
 #: the helmet's stand/walk state counts only this close in time to the newest fix (the IMU

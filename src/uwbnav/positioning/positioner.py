@@ -990,21 +990,33 @@ class Positioner:
             pos = np.array([self._pf_xy[0], self._pf_xy[1], pos[2]])
             err = self._pf_sigma
         fresh = tuple(sorted(a for a, ta in self._applied_t.items() if t - ta <= p.anchor_stale_s))
+        geo = math.inf
         if len(fresh) >= 3:
-            # Range errors are correlated over time (per-anchor bias, a body that stays in the
-            # path), so the filter's covariance shrinks below what the ranges support. Never
-            # claim better than one epoch of these anchors gives at this point: σ·HDOP, which also
-            # grows honestly far outside the anchor hull.
+            # What one epoch of these anchors gives at this point: σ·HDOP with each link's σ,
+            # which also grows honestly far outside the anchor hull.
             sig = np.array([max(self._link_sigma.get(a, p.range_sigma_m), p.range_sigma_m) for a in fresh])
             geo = weighted_error_m(
                 anchor_array([self._by_id[a] for a in fresh]), pos, sig, planar=self.planar
             )
-            err = max(err, geo)
+            if self._pf is None:
+                # Range errors are correlated over time (per-anchor bias, a body that stays in
+                # the path), so the EKF's covariance shrinks below what the ranges support: it
+                # never claims better than one epoch gives. The particle cloud's spread needs no
+                # such floor: it is the honest one (simulated lab and clinic trips: real RMS
+                # error 0.91 / 0.93 of the median spread, rank correlation with the real error
+                # 0.45 / 0.50, where the floored figure was 2-3x the real error and correlated
+                # 0.31 / 0.27), and the guide's track and walk detection scale with it.
+                err = max(err, geo)
         notes = [note] if note else []
         valid = True
         if len(fresh) < 3:
             valid = False
             notes.append(f"only {len(fresh)} anchor(s) heard recently")
+        elif not geo <= p.max_error_m:
+            # Anchors that do not pin the position down (four on one corridor's centre line)
+            # leave a mirror position as likely as this one, however narrow the cloud looks.
+            valid = False
+            notes.append(f"weak anchor geometry (one round of ranges: {geo:.2f} m)")
         elif self._pf is not None and len(self._pf_weighed_by) < _PF_SETTLE_ANCHORS:
             # A new cloud is spread around one robust fix, which through walls can be a metre
             # off: the cloud's own answer needs ranges from a few anchors first.
