@@ -139,3 +139,33 @@ def test_the_ranges_only_track_can_be_re_seated_standing_where_the_cloud_is():
     assert ekf.horizontal_sigma_m == pytest.approx(0.2 * np.sqrt(2.0))
     # what it learnt of the anchors stays
     assert ekf.offset_m == pytest.approx(0.1) and ekf.anchor_offset_m("A1") == pytest.approx(0.04)
+
+
+def test_a_fix_from_anchors_in_one_line_is_not_valid_where_its_mirror_image_is_free():
+    """Three anchors in a row range the same to a point and to its reflection across the row: a
+    fix 2 m from the row could be 4 m off (clinic stress trip 37), unless the map rules the
+    mirror image out."""
+    from uwbnav.anchors import Anchor
+
+    row = [Anchor("R1", 1.0, 4.0, 2.8), Anchor("R2", 4.0, 4.0, 2.8), Anchor("R3", 7.0, 4.0, 2.8)]
+    off = Anchor("O1", 4.0, 7.3, 2.8)
+
+    def run(free: FreeSpace) -> list:
+        pos = Positioner([*row, off], tag_height_m=H, free_space=free)
+        fixes = [
+            f for k in range(24) for r in epoch([*row, off], 0.125 * k, 5.0, 6.0, H) if (f := pos.update(r))
+        ]
+        assert fixes[-1].valid  # all four heard: no doubt
+        # the anchor off the row goes quiet; the row alone is heard from here on
+        fixes += [
+            f for k in range(24, 60) for r in epoch(row, 0.125 * k, 5.0, 6.0, H) if (f := pos.update(r))
+        ]
+        return fixes
+
+    late = run(room())[-1]  # the mirror image (5, 2) is free floor
+    assert not late.valid and "in one line" in late.note
+    g = np.zeros((75, 75), dtype=bool)
+    g[:2, :] = g[-2:, :] = g[:, :2] = g[:, -2:] = True
+    g[:38, :] = True  # everything south of y = 3.8 is wall: the mirror image is ruled out
+    late = run(FreeSpace.from_grid(g, 0.1))[-1]
+    assert late.valid and (late.x_m, late.y_m) == pytest.approx((5.0, 6.0), abs=0.2)

@@ -90,6 +90,17 @@ _PF_INJECT_EVERY_S = 1.0
 
 #: After the map had to move the estimate too far, fixes stay invalid this long (s).
 _MAP_PUSH_HOLD_S = 1.0
+#: Anchors whose plan positions lie within this of one straight line range the same to a point
+#: and to its mirror image across the line (a clinic row of anchors at one height).
+_COLLINEAR_M = 0.3
+#: ... and a mirror image further than this from the fix (where the map allows it) makes the fix
+#: ambiguous: the error it may hide (clinic stress trip 37: a valid fix 3.96 m off, the cloud on
+#: the mirror side of A6-A8's line).
+_MIRROR_MAX_M = 0.6
+#: ... and for this long after, a fix stays invalid: a cloud that settled on the mirror side is
+#: not moved by the first range from an anchor off the line (it reads as an outlier), so the
+#: first fixes with that anchor are still the mirror's (trip 37: 3.74 m off with A12 heard)
+_MIRROR_HOLD_S = 2.0
 
 #: The ranges-only track is trapped at a wall when it disagrees with a cloud this tight (m) for
 #: this long (s) while the map keeps pushing it: it is re-seated at the cloud.
@@ -186,6 +197,7 @@ class Positioner:
         self._z_est: float | None = self.tag_height_m
         self._prev_xy: tuple[float, float] | None = None  # last constrained estimate
         self._link_sigma: dict[str, float] = {}  # range noise (1σ) last used per anchor
+        self._mirror_t = -math.inf  # last fix whose anchors lay in one line (see _mirror_possible)
         self._map_moved_m = 0.0  # how far the map constraint moved the latest estimate
         self._map_push_t = -math.inf  # when it last moved it further than a fix may be moved
         self._asked_since: dict[str, float] = {}  # anchor -> since when it is asked for, unheard
@@ -979,6 +991,29 @@ class Positioner:
             self._pf_start(ekf)
         return ekf
 
+    def _mirror_possible(self, pos: np.ndarray, anchors: tuple[str, ...]) -> bool:
+        """The anchors lie in one line (in plan) and the fix's mirror image across it is far and allowed.
+
+        Ranges from collinear anchors fit a point and its reflection equally; only the map (a
+        mirror inside a wall or off the building) or a short distance to the line settles it.
+        """
+        if len(anchors) < 2:
+            return False
+        xy = np.array([(self._by_id[a].x_m, self._by_id[a].y_m) for a in anchors])
+        centre = xy.mean(axis=0)
+        d = xy - centre
+        # the line's normal: the direction of least spread of the anchors
+        _, vecs = np.linalg.eigh(d.T @ d)
+        normal = vecs[:, 0]
+        if float(np.max(np.abs(d @ normal))) > _COLLINEAR_M:
+            return False
+        h = float((pos[:2] - centre) @ normal)
+        if 2.0 * abs(h) <= _MIRROR_MAX_M:
+            return False
+        mx, my = pos[0] - 2.0 * h * normal[0], pos[1] - 2.0 * h * normal[1]
+        fs = self.free_space
+        return fs is None or fs.allowed(float(mx), float(my))
+
     def _filter_fix(self, t: float, note: str) -> Fix:
         p = self.params
         ekf = self._ekf
@@ -1041,6 +1076,13 @@ class Positioner:
         if self._pf is not None and self._pf_disagrees:
             valid = False
             notes.append("the particle cloud and the ranges-only track disagree")
+        if self._mirror_possible(pos, fresh):
+            self._mirror_t = t
+            valid = False
+            notes.append("the anchors heard lie in one line: the position across it is as likely")
+        elif t - self._mirror_t < _MIRROR_HOLD_S:
+            valid = False
+            notes.append("the anchors heard lay in one line a moment ago")
         if not err <= p.max_error_m:
             valid = False
             notes.append(f"uncertain position (error {err:.2f} m)")
