@@ -198,6 +198,9 @@ class Positioner:
         self._prev_xy: tuple[float, float] | None = None  # last constrained estimate
         self._link_sigma: dict[str, float] = {}  # range noise (1σ) last used per anchor
         self._mirror_t = -math.inf  # last fix whose anchors lay in one line (see _mirror_possible)
+        # anchor set -> (centre, normal) of the line it lies in, None if it does not: the set
+        # changes far less often than a fix is made
+        self._lines: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray] | None] = {}
         self._map_moved_m = 0.0  # how far the map constraint moved the latest estimate
         self._map_push_t = -math.inf  # when it last moved it further than a fix may be moved
         self._asked_since: dict[str, float] = {}  # anchor -> since when it is asked for, unheard
@@ -999,6 +1002,21 @@ class Positioner:
         """
         if len(anchors) < 2:
             return False
+        if anchors not in self._lines:
+            self._lines[anchors] = self._line_of(anchors)
+        line = self._lines[anchors]
+        if line is None:
+            return False
+        centre, normal = line
+        h = float((pos[:2] - centre) @ normal)
+        if 2.0 * abs(h) <= _MIRROR_MAX_M:
+            return False
+        mx, my = pos[0] - 2.0 * h * normal[0], pos[1] - 2.0 * h * normal[1]
+        fs = self.free_space
+        return fs is None or fs.allowed(float(mx), float(my))
+
+    def _line_of(self, anchors: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray] | None:
+        """(centre, unit normal) of the line the anchors lie in (plan, within ``_COLLINEAR_M``), else None."""
         xy = np.array([(self._by_id[a].x_m, self._by_id[a].y_m) for a in anchors])
         centre = xy.mean(axis=0)
         d = xy - centre
@@ -1006,13 +1024,8 @@ class Positioner:
         _, vecs = np.linalg.eigh(d.T @ d)
         normal = vecs[:, 0]
         if float(np.max(np.abs(d @ normal))) > _COLLINEAR_M:
-            return False
-        h = float((pos[:2] - centre) @ normal)
-        if 2.0 * abs(h) <= _MIRROR_MAX_M:
-            return False
-        mx, my = pos[0] - 2.0 * h * normal[0], pos[1] - 2.0 * h * normal[1]
-        fs = self.free_space
-        return fs is None or fs.allowed(float(mx), float(my))
+            return None
+        return centre, normal
 
     def _filter_fix(self, t: float, note: str) -> Fix:
         p = self.params
