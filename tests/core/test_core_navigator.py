@@ -58,6 +58,7 @@ class Guide:
         self.ticks = []
         self.routes = []
         self.feet = []
+        self.fixes = []
 
     def set_route(self, route, label, t):
         self.routes.append(route)
@@ -67,6 +68,7 @@ class Guide:
         pass
 
     def on_fix(self, fix):
+        self.fixes.append(fix)
         if fix.x_m >= 3.0 and len(self.routes) == 1:
             return [ReplanRequest(fix.t, fix.x_m, fix.y_m, "off_route")]
         return []
@@ -233,6 +235,25 @@ def test_headings_reach_the_positioner_as_map_bearings():
     # a positioner without set_heading (ls/robust stand-ins, fakes) is fine too
     nav.positioner = Positioner()
     nav.feed(Heading(0.3, 10.0))
+
+
+def test_a_coasting_fix_from_a_heading_reaches_the_guide_and_the_log_like_a_range_fix():
+    """No range for a moment: the positioner coasts on the IMU, called with every heading."""
+
+    class CoastingPositioner(Positioner):
+        def set_heading(self, t, bearing, lin_acc=None):
+            pass
+
+        def coast(self, t):
+            return Fix(t, 7.0, 1.0, 0.0, "filter", ("A1",), 0.0, 0.2, True, note="coasting on the IMU")
+
+    nav = make()
+    nav.positioner = CoastingPositioner()
+    out = nav.feed(Heading(0.4, 10.0))
+    fixes = [o for o in out if isinstance(o, Fix)]
+    assert [f.note for f in fixes] == ["coasting on the IMU"]
+    assert nav.last_fix is fixes[0] and nav.last_valid_fix is fixes[0]
+    assert nav.guide.fixes[-1] is fixes[0]
 
 
 def test_the_snapshot_says_whether_the_helmet_feels_the_wearer_stand_or_walk():

@@ -176,14 +176,20 @@ def test_demo_shows_the_route_distance_as_the_voice_says_it(capsys) -> None:
 
     from uwbnav.cli.main import main
 
-    main(["demo", "--seed", "0"])  # seed 0 says "Going to the door, N metres."
-    lines = capsys.readouterr().out.splitlines()
-    shown = re.search(r'route: "([\d.]+) metres" as spoken \(([\d.]+) m planned', lines[1])
-    assert shown, lines[1]
-    spoken = [re.search(r"Going to .*, ([\d.]+) metres\.", ln) for ln in lines]
-    spoken = [m.group(1) for m in spoken if m]
-    assert spoken and spoken[0] == shown.group(1)
-    assert lines[2].startswith("  shortest walk from the true start")
+    # the notice is said only where it cannot hold up a direction cue: not on every trip, so
+    # the first demo seed whose trip says it is the one checked
+    for seed in range(12):
+        main(["demo", "--seed", str(seed)])
+        lines = capsys.readouterr().out.splitlines()
+        shown = re.search(r'route: "([\d.]+) metres" as spoken \(([\d.]+) m planned', lines[1])
+        assert shown, lines[1]
+        assert lines[2].startswith("  shortest walk from the true start")
+        spoken = [re.search(r"Going to .*, ([\d.]+) metres\.", ln) for ln in lines]
+        spoken = [m.group(1) for m in spoken if m]
+        if spoken:
+            assert spoken[0] == shown.group(1)
+            return
+    raise AssertionError("no demo trip of seeds 0-11 said where it was going")
 
 
 def test_demo_marks_earcons_so_no_phrase_reads_twice() -> None:

@@ -224,9 +224,13 @@ class Navigator:
                 self._missing_anchors.discard(rng.anchor)
                 out.append(Status(rng.t, f"anchor:{rng.anchor}", "ok", "ranges again"))
         fix = self.positioner.update(rng)
-        if fix is None:
-            return out
-        out.append(fix)
+        if fix is not None:
+            out.extend(self._on_fix(fix))
+        return out
+
+    def _on_fix(self, fix: Fix) -> list[Record]:
+        """A fix, from a range or from coasting through a gap: to the guide and the log."""
+        out: list[Record] = [fix]
         self.last_fix = fix
         if fix.valid:
             self.last_valid_fix = fix
@@ -252,6 +256,12 @@ class Navigator:
                 set_heading(h.t, self.bearing_deg)
             else:
                 set_heading(h.t, self.bearing_deg, h.lin_acc_mps2)
+            # no range for a moment (a body shadowing every anchor): the cloud walks on by the
+            # IMU and its fixes carry the trip through the gap (docs/positioning.md, "Coasting")
+            coast = getattr(self.positioner, "coast", None)
+            fix = coast(h.t) if coast is not None else None
+            if fix is not None:
+                out.extend(self._on_fix(fix))
         if self._imu_lost:
             self._imu_lost = False
             out.append(Status(h.t, "imu", "ok", "heading again"))

@@ -112,6 +112,17 @@ class PositioningParams:
         "filter: after this long without an applied range the track restarts from a robust fix: a walker "
         "covers ~1.3 m in 1 s, and one range applied to so wide a prior can drag it the wrong way.",
     )
+    coast_s: float = tunable(
+        2.0,
+        "s",
+        0.0,
+        10.0,
+        "filter with a map: a gap in the ranges up to this long (every anchor shadowed by a body, a "
+        "crowd, a trolley) is bridged on the IMU: the particle cloud walks on along the heading at the "
+        "wearer's stand/walk state and pace, and gives fixes whose 1σ grows as it spreads; after it "
+        "the ranges take over from the cloud instead of a restart. 0: no coasting (a gap of "
+        "max_gap_s restarts the track).",
+    )
     gated_fraction_max: float = tunable(
         0.25,
         "",

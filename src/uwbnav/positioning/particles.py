@@ -190,6 +190,52 @@ class MapParticleFilter:
             self._w = None
         self.t = t
 
+    def forecast(
+        self,
+        t: float,
+        heading_deg: float | None = None,
+        gait: tuple[float, float, float] | None = None,
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Where the cloud would be at ``t`` with no range since: (mean (2,), covariance (2, 2)).
+
+        :meth:`predict_to` on a copy, with a generator of its own (seeded by ``t``): the cloud
+        itself, its generator and what it learnt are left as they were, so the fixes made from
+        ranges are the same with or without forecasts between them. ``None`` when every
+        particle would have walked into a wall.
+        """
+        saved = (
+            self.x.copy(),
+            self.logw.copy(),
+            self._w,
+            self.delta.copy(),
+            self.pace_mps,
+            self.still.copy(),
+            None if self._along is None else self._along.copy(),
+            None if self._side is None else self._side.copy(),
+            self.t,
+            self.rng,
+        )
+        self.rng = np.random.default_rng(round(t * 1000.0) & 0xFFFFFFFF)
+        try:
+            self.predict_to(t, heading_deg, gait)
+            if not np.isfinite(self.logw).any():
+                return None
+            m, cov, _ = self.moments()
+            return m.copy(), cov.copy()
+        finally:
+            (
+                self.x,
+                self.logw,
+                self._w,
+                self.delta,
+                self.pace_mps,
+                self.still,
+                self._along,
+                self._side,
+                self.t,
+                self.rng,
+            ) = saved
+
     @staticmethod
     def _gait_rates(gait: tuple[float, float, float] | None) -> tuple[float, float]:
         """(set-off rate, stop rate) per particle and second.

@@ -112,6 +112,13 @@ _JUMP_CONFIRM_S = 2.0
 
 #: A heading older than this (s) is not used as the direction of motion.
 _HEADING_STALE_S = 0.5
+#: Coasting (``coast_s``): a fix from the cloud's prediction once no range has come for this
+#: long (the tag ranges 8-10 times a second: two or three missed), at most this often (the IMU
+#: gives headings 20 times a second)
+_COAST_AFTER_S = 0.3
+_COAST_EVERY_S = 0.1
+#: ... and the pace its uncertainty grows at until the cloud has learnt the wearer's own
+_COAST_PACE_MPS = 1.0
 
 #: A wall link's spread below its expected bias, as a share of ``wall_sigma_m`` (above: 2 − it).
 _SHORT_SHARE = 0.6
@@ -186,6 +193,10 @@ class Positioner:
         self._heard_at: dict[str, int] = {}
         self._applied_t: dict[str, float] = {}
         self._last_applied_t = -math.inf
+        self._last_range_t = -math.inf  # the filter's latest range, applied or not
+        self._coast_t = -math.inf  # the latest coasting fix (see coast)
+        self._coast_ok = False  # the fix coasting continues from was valid
+        self._coast_at = (0.0, 0.0, 0.0)  # the latest coasting fix: (x, y, 1σ)
         # One "round" = one range from each anchor the source ranges with: all of them with a few
         # anchors, the bridge's short device list (DW1000Ranging: 4) with many.
         self._round = min(len(self.anchors), max(self.params.select_count, 4))
@@ -239,6 +250,70 @@ class Positioner:
             # Degenerate numbers (e.g. the tag exactly on an anchor): skip, count, carry on.
             self._count("solver_failed")
             return None
+
+    def coast(self, t: float) -> Fix | None:
+        """A fix at ``t`` from the particle cloud walked on by the IMU, while no range comes.
+
+        A body or a crowd between the tag and every anchor silences the ranges for a second or
+        two; without this the fixes stop, guidance says "Stop. Position lost." to someone who
+        was walking fine, and the track restarts from scratch when the ranges come back. The
+        cloud already walks each particle along the heading at the wearer's stand/walk state
+        and pace between ranges; here a copy of it is moved on to ``t`` (the cloud itself waits
+        for the next range, so range fixes are unchanged) and its mean and spread are the fix,
+        noted as coasting, its 1σ the spread and half the walk since the last range (so it
+        turns invalid by itself when it no longer knows). Only with a map (the
+        cloud), a fresh heading, a valid fix before the gap, from ``_COAST_AFTER_S`` into the
+        gap for at most ``coast_s`` and at most every ``_COAST_EVERY_S``; ``None`` otherwise.
+        Call it with every heading (the daemon does); it never raises on bad input.
+        """
+        p = self.params
+        pf, ekf = self._pf, self._ekf
+        if p.coast_s <= 0.0 or pf is None or ekf is None or self.method != "filter":
+            return None
+        try:
+            t = float(t)
+        except (TypeError, ValueError):
+            return None
+        since = t - self._last_range_t
+        if not (math.isfinite(t) and _COAST_AFTER_S <= since <= p.coast_s):
+            return None
+        if t - self._coast_t < _COAST_EVERY_S or pf.t is None or t <= pf.t:
+            return None
+        if self._coast_t < self._last_range_t:
+            # the first of this gap: only a track that was good before it is carried on
+            self._coast_ok = self.last_fix is not None and self.last_fix.valid
+        heading = self._heading_at(t)
+        if not self._coast_ok or heading is None:
+            return None
+        # without ranges the helmet's stand/walk detector is the only word on whether the wearer
+        # still walks: the cloud takes it at full weight (between ranges its weight is a tunable)
+        belief = self.walking_belief(t)
+        gait = None if belief is None else (belief, 1.0, p.stand_walk_rate_hz)
+        # a forecast on a copy of the cloud: the fixes from ranges stay what they were
+        got = pf.forecast(t, heading, gait)
+        if got is None:
+            self._coast_ok = False  # every particle walked into a wall: nothing left to coast on
+            return None
+        mean, cov = got
+        assert self.free_space is not None
+        x, y, moved = self.free_space.constrain(float(mean[0]), float(mean[1]))
+        # The cloud walks on as its particles do between ranges, but without ranges it cannot
+        # see the wearer stop, set off or turn, which they may have done at any moment of the
+        # gap: half the walk at their pace since the last range is added to its spread (replays
+        # of 30 clinic trips: with the spread alone, coasting fixes 1.0-1.2 m off stayed valid)
+        pace = pf.pace_mps if pf.pace_mps is not None else _COAST_PACE_MPS
+        sigma = math.hypot(
+            math.sqrt(max(float(cov[0, 0] + cov[1, 1]), 0.0) + moved * moved), 0.5 * pace * since
+        )
+        self._coast_t = t
+        self._coast_at = (x, y, sigma)
+        self._count("coast")
+        return self._filter_fix(
+            t,
+            f"coasting on the IMU: no range for {since:.1f} s",
+            fresh_at=self._last_applied_t,
+            at=self._coast_at,
+        )
 
     def set_heading(
         self, t: float, bearing_deg: float, lin_acc_mps2: tuple[float, float, float] | None = None
@@ -565,8 +640,23 @@ class Positioner:
         self._recent[anchor] = (t, range_m, factor)
         self._n_ranges += 1
         self._heard_at[anchor] = self._n_ranges
+        # the cloud coasted through all of the gap since the last range (not one beyond coast_s)
+        coasted = (
+            self._coast_t > self._last_range_t
+            and self._coast_ok
+            and t - self._last_range_t <= p.coast_s + _COAST_AFTER_S
+        )
+        self._last_range_t = t
         ekf = self._ekf
-        if ekf is not None and t - self._last_applied_t > p.max_gap_s:
+        if ekf is not None and coasted and t - self._last_applied_t > p.max_gap_s and self._pf is not None:
+            # The cloud walked the wearer through the gap on the IMU: the ranges-only track is
+            # re-seated where the cloud is, as wide as it has grown, instead of a restart from a
+            # robust fix (which needs a round of ranges, can start a metre off, and leaves the
+            # fixes invalid while a new cloud settles). The cloud weighs the new ranges itself.
+            x, y, sigma = self._coast_at
+            ekf.move_to((x, y), max(sigma, _PF_INIT_SIGMA_M))
+            self._count("coast_reseat")
+        elif ekf is not None and t - self._last_applied_t > p.max_gap_s:
             self._count("reinit_gap")
             self._drop_track()
             self._gap_from = self._dropped  # where the tag was, if the next start agrees
@@ -1027,7 +1117,17 @@ class Positioner:
             return None
         return centre, normal
 
-    def _filter_fix(self, t: float, note: str) -> Fix:
+    def _filter_fix(
+        self,
+        t: float,
+        note: str,
+        *,
+        fresh_at: float | None = None,
+        at: tuple[float, float, float] | None = None,
+    ) -> Fix:
+        """The filter's fix at ``t``; anchors count as heard recently as of ``fresh_at`` (default
+        ``t``), and ``at`` = (x, y, 1σ) replaces the cloud's (a coasting fix keeps the anchors of
+        the ranges before the gap, and is where the cloud's forecast is)."""
         p = self.params
         ekf = self._ekf
         assert ekf is not None
@@ -1035,9 +1135,10 @@ class Positioner:
         err = ekf.horizontal_sigma_m
         if self._pf is not None:
             # The particle cloud's mean and spread are the fix; the EKF is the ranges-only check.
-            pos = np.array([self._pf_xy[0], self._pf_xy[1], pos[2]])
-            err = self._pf_sigma
-        fresh = tuple(sorted(a for a, ta in self._applied_t.items() if t - ta <= p.anchor_stale_s))
+            x, y, err = at if at is not None else (self._pf_xy[0], self._pf_xy[1], self._pf_sigma)
+            pos = np.array([x, y, pos[2]])
+        ref_t = t if fresh_at is None else fresh_at
+        fresh = tuple(sorted(a for a, ta in self._applied_t.items() if ref_t - ta <= p.anchor_stale_s))
         geo = math.inf
         if len(fresh) >= 3:
             # What one epoch of these anchors gives at this point: σ·HDOP with each link's σ,

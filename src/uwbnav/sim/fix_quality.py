@@ -305,6 +305,9 @@ def scripted_walk(
             walking = 2.0 <= imu.next_t < t_end
             h = imu.measure(truth[j][3], Motion(speed if walking else 0.0))
             pos.set_heading(h.t, (h.yaw_deg + heading_offset) % 360.0, h.lin_acc_mps2)
+            f = pos.coast(h.t)  # as the daemon does with every heading
+            if f is not None:
+                fixes.append((f.t, f.x_m, f.y_m, f.valid, f.error_m))
         i = min(int(np.searchsorted(ts, t)), len(truth) - 1)
         _, x, y, b = truth[i]
         if ask and t >= next_req:

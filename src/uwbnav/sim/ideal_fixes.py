@@ -59,6 +59,17 @@ class IdealFixes:
         x, y = self._at(fix.t - self.lag_s)
         return dataclasses.replace(fix, x_m=x, y_m=y, error_m=IDEAL_ERROR_M, valid=True, note="ideal fix")
 
+    def coast(self, t: float) -> Fix | None:
+        """The wrapped positioner's coasting fix at ``t``, moved like :meth:`update`'s.
+
+        The walker is not recorded here (no range came): the newest position recorded is used.
+        """
+        fix = self._inner.coast(t)
+        if fix is None:
+            return None
+        x, y = self._at(fix.t - self.lag_s)
+        return dataclasses.replace(fix, x_m=x, y_m=y, error_m=IDEAL_ERROR_M, valid=True, note="ideal fix")
+
     def _at(self, t: float) -> tuple[float, float]:
         """The walker's position at ``t`` (the newest one recorded at or before it; the oldest if none)."""
         i = bisect.bisect_right(self._ts, t) - 1
