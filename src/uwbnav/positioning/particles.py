@@ -23,6 +23,7 @@ Pure numpy, vectorised: one range update is a few array operations over ``n`` pa
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -203,38 +204,17 @@ class MapParticleFilter:
         ranges are the same with or without forecasts between them. ``None`` when every
         particle would have walked into a wall.
         """
-        saved = (
-            self.x.copy(),
-            self.logw.copy(),
-            self._w,
-            self.delta.copy(),
-            self.pace_mps,
-            self.still.copy(),
-            None if self._along is None else self._along.copy(),
-            None if self._side is None else self._side.copy(),
-            self.t,
-            self.rng,
-        )
-        self.rng = np.random.default_rng(round(t * 1000.0) & 0xFFFFFFFF)
-        try:
-            self.predict_to(t, heading_deg, gait)
-            if not np.isfinite(self.logw).any():
-                return None
-            m, cov, _ = self.moments()
-            return m.copy(), cov.copy()
-        finally:
-            (
-                self.x,
-                self.logw,
-                self._w,
-                self.delta,
-                self.pace_mps,
-                self.still,
-                self._along,
-                self._side,
-                self.t,
-                self.rng,
-            ) = saved
+        c = copy.copy(self)
+        # the arrays a prediction changes in place are the copy's own
+        c.x, c.logw, c.delta, c.still = self.x.copy(), self.logw.copy(), self.delta.copy(), self.still.copy()
+        c._along = None if self._along is None else self._along.copy()
+        c._side = None if self._side is None else self._side.copy()
+        c.rng = np.random.default_rng(round(t * 1000.0) & 0xFFFFFFFF)
+        c.predict_to(t, heading_deg, gait)
+        if not np.isfinite(c.logw).any():
+            return None
+        m, cov, _ = c.moments()
+        return m, cov
 
     @staticmethod
     def _gait_rates(gait: tuple[float, float, float] | None) -> tuple[float, float]:

@@ -294,17 +294,13 @@ class Positioner:
         if got is None:
             self._coast_ok = False  # every particle walked into a wall: nothing left to coast on
             return None
-        mean, cov = got
-        assert self.free_space is not None
-        x, y, moved = self.free_space.constrain(float(mean[0]), float(mean[1]))
+        x, y, spread = self._cloud_point(*got)
         # The cloud walks on as its particles do between ranges, but without ranges it cannot
         # see the wearer stop, set off or turn, which they may have done at any moment of the
         # gap: half the walk at their pace since the last range is added to its spread (replays
         # of 30 clinic trips: with the spread alone, coasting fixes 1.0-1.2 m off stayed valid)
         pace = pf.pace_mps if pf.pace_mps is not None else _COAST_PACE_MPS
-        sigma = math.hypot(
-            math.sqrt(max(float(cov[0, 0] + cov[1, 1]), 0.0) + moved * moved), 0.5 * pace * since
-        )
+        sigma = math.hypot(spread, 0.5 * pace * since)
         self._coast_t = t
         self._coast_at = (x, y, sigma)
         self._count("coast")
@@ -803,13 +799,18 @@ class Positioner:
         and map correction say whether the ranges agree with each other and with the map.
         """
         pf = self._pf
-        fs = self.free_space
-        assert pf is not None and fs is not None
+        assert pf is not None
         m, cov, _ = pf.moments()
-        # A mean in a wall is a cloud split across it: the spread says so, the point must not.
-        nx, ny, moved = fs.constrain(float(m[0]), float(m[1]))
+        nx, ny, self._pf_sigma = self._cloud_point(m, cov)
         self._pf_xy = (nx, ny)
-        self._pf_sigma = math.sqrt(max(float(cov[0, 0] + cov[1, 1]), 0.0) + moved * moved)
+
+    def _cloud_point(self, mean: np.ndarray, cov: np.ndarray) -> tuple[float, float, float]:
+        """(x, y, 1σ) of a cloud with this mean and covariance, the point kept out of walls."""
+        fs = self.free_space
+        assert fs is not None
+        # A mean in a wall is a cloud split across it: the spread says so, the point must not.
+        x, y, moved = fs.constrain(float(mean[0]), float(mean[1]))
+        return x, y, math.sqrt(max(float(cov[0, 0] + cov[1, 1]), 0.0) + moved * moved)
 
     def _link_model(
         self, anchor: str, pos: np.ndarray, range_m: float, factor: float
