@@ -118,9 +118,10 @@ class PositioningParams:
         0.0,
         10.0,
         "filter with a map: a gap in the ranges up to this long (every anchor shadowed by a body, a "
-        "crowd, a trolley) is bridged on the IMU: the particle cloud walks on along the heading at the "
-        "wearer's stand/walk state and pace, and gives fixes whose 1σ grows as it spreads; after it "
-        "the ranges take over from the cloud instead of a restart. 0: no coasting (a gap of "
+        "crowd, a trolley) is bridged on the IMU: a copy of the particle cloud walks on along the "
+        "heading at the wearer's stand/walk state and pace and gives the fixes, their 1σ its spread "
+        "and half the walk since the last range (invalid after about a second); ranges that come "
+        "back within it take over from there instead of a restart. 0: no coasting (a gap of "
         "max_gap_s restarts the track).",
     )
     gated_fraction_max: float = tunable(

@@ -261,10 +261,10 @@ class Positioner:
         and pace between ranges; here a copy of it is moved on to ``t`` (the cloud itself waits
         for the next range, so range fixes are unchanged) and its mean and spread are the fix,
         noted as coasting, its 1σ the spread and half the walk since the last range (so it
-        turns invalid by itself when it no longer knows). Only with a map (the
-        cloud), a fresh heading, a valid fix before the gap, from ``_COAST_AFTER_S`` into the
-        gap for at most ``coast_s`` and at most every ``_COAST_EVERY_S``; ``None`` otherwise.
-        Call it with every heading (the daemon does); it never raises on bad input.
+        turns invalid by itself when it no longer knows). Only with a map (the cloud), a fresh
+        heading and a valid fix before the gap, from ``_COAST_AFTER_S`` into the gap for at most
+        ``coast_s`` and at most every ``_COAST_EVERY_S``; ``None`` otherwise. Call it with every
+        heading (the daemon does); it never raises on bad input.
         """
         p = self.params
         pf, ekf = self._pf, self._ekf
