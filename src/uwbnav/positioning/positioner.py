@@ -644,19 +644,21 @@ class Positioner:
         )
         self._last_range_t = t
         ekf = self._ekf
-        if ekf is not None and coasted and t - self._last_applied_t > p.max_gap_s and self._pf is not None:
-            # The cloud walked the wearer through the gap on the IMU: the ranges-only track is
-            # re-seated where the cloud is, as wide as it has grown, instead of a restart from a
-            # robust fix (which needs a round of ranges, can start a metre off, and leaves the
-            # fixes invalid while a new cloud settles). The cloud weighs the new ranges itself.
-            x, y, sigma = self._coast_at
-            ekf.move_to((x, y), max(sigma, _PF_INIT_SIGMA_M))
-            self._count("coast_reseat")
-        elif ekf is not None and t - self._last_applied_t > p.max_gap_s:
-            self._count("reinit_gap")
-            self._drop_track()
-            self._gap_from = self._dropped  # where the tag was, if the next start agrees
-            ekf = None
+        if ekf is not None and t - self._last_applied_t > p.max_gap_s:
+            if coasted and self._pf is not None:
+                # The cloud walked the wearer through the gap on the IMU: the ranges-only track
+                # is re-seated where the cloud is, as wide as it has grown, instead of a restart
+                # from a robust fix (which needs a round of ranges, can start a metre off, and
+                # leaves the fixes invalid while a new cloud settles). The cloud weighs the new
+                # ranges itself.
+                x, y, sigma = self._coast_at
+                ekf.move_to((x, y), max(sigma, _PF_INIT_SIGMA_M))
+                self._count("coast_reseat")
+            else:
+                self._count("reinit_gap")
+                self._drop_track()
+                self._gap_from = self._dropped  # where the tag was, if the next start agrees
+                ekf = None
         if ekf is None:
             ekf = self._try_init(t)
             if ekf is None:

@@ -53,18 +53,17 @@ class IdealFixes:
         while len(self._ts) > 1 and self._ts[1] <= rng.t - self.lag_s - 1.0:
             self._ts.popleft()
             self._xy.popleft()
-        fix = self._inner.update(rng)
-        if fix is None:
-            return None
-        x, y = self._at(fix.t - self.lag_s)
-        return dataclasses.replace(fix, x_m=x, y_m=y, error_m=IDEAL_ERROR_M, valid=True, note="ideal fix")
+        return self._ideal(self._inner.update(rng))
 
     def coast(self, t: float) -> Fix | None:
         """The wrapped positioner's coasting fix at ``t``, moved like :meth:`update`'s.
 
         The walker is not recorded here (no range came): the newest position recorded is used.
         """
-        fix = self._inner.coast(t)
+        return self._ideal(self._inner.coast(t))
+
+    def _ideal(self, fix: Fix | None) -> Fix | None:
+        """``fix`` moved to where the walker was ``lag_s`` before it, valid, with the ideal 1σ."""
         if fix is None:
             return None
         x, y = self._at(fix.t - self.lag_s)
